@@ -1,0 +1,64 @@
+/*
+ * fw_loop.h - one steady-state LinearSystemLoop step for a 1-state flywheel, in float
+ * (_f32) and fixed point (_q), plus battery compensation and angle modulus.
+ *
+ * A step does what WPILib's LinearSystemLoop does per period, in its order:
+ *   setNextR(r); correct(y); predict(dt); u = U()
+ * i.e. xhat += K*(y - xhat); u = clamp(Klqr*(r - xhat) + ff_r*r - ff_rprev*r_prev);
+ *      xhat = ad*xhat + bd*u; r_prev = r.
+ *
+ * Pure functions of their arguments: no globals, no I/O, no heap, no libm. Each
+ * instance owns one state struct, so several loops can run side by side.
+ */
+#ifndef FW_LOOP_H
+#define FW_LOOP_H
+
+#include <stdint.h>
+
+#include "fw_gains.h"
+
+/* ---- float ---- */
+
+typedef struct fw_loop_f32 {
+    float xhat;   /* state estimate after the last predict, rad/s */
+    float r_prev; /* reference of the last step (feedforward memory), rad/s */
+    float u;      /* clamped input applied by the last step, V */
+} fw_loop_f32;
+
+/* As LinearSystemLoop.reset(x0): xhat = x0, r_prev = x0, u = 0. */
+void fw_loop_f32_reset(fw_loop_f32 *loop, float x0);
+
+/* One control step with reference r and measurement y (rad/s). Returns the clamped u (V). */
+float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float y);
+
+/* ---- fixed point (formats in fw_gains_q) ---- */
+
+typedef struct fw_loop_q {
+    int32_t xhat;   /* velocity format */
+    int32_t r_prev; /* velocity format */
+    int32_t u;      /* voltage format */
+} fw_loop_q;
+
+void fw_loop_q_reset(fw_loop_q *loop, int32_t x0);
+int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t y);
+
+/* ---- battery compensation: duty = V / V_battery, Q15 as hal_motor_set_duty() takes ---- */
+
+/* Battery readings outside [FW_BATTERY_MIN_MV, FW_BATTERY_MAX_MV] are faults. */
+#define FW_BATTERY_MIN_MV 4500u
+#define FW_BATTERY_MAX_MV 30000u
+
+typedef enum fw_duty_status {
+    FW_DUTY_OK = 0,
+    FW_DUTY_BATTERY_FAULT = 1, /* battery reading absent or absurd: *duty = 0 */
+} fw_duty_status;
+
+fw_duty_status fw_duty_f32(float volts, uint32_t battery_mv, int32_t *duty_q15);
+fw_duty_status fw_duty_q(int32_t volts, uint8_t volt_frac, uint32_t battery_mv, int32_t *duty_q15);
+
+/* ---- angle modulus: wrap to [-pi, pi) ---- */
+
+float fw_angle_modulus_f32(float angle);
+int32_t fw_angle_modulus_q(int32_t angle, uint8_t frac);
+
+#endif /* FW_LOOP_H */
