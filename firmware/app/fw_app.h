@@ -14,6 +14,15 @@
 
 #define FW_TICK_HZ 1000u
 
+/* Defaults and limits of fw_app_config (docs/can-protocol.md). */
+#define FW_SETPOINT_TIMEOUT_DEFAULT_MS 100u
+#define FW_SETPOINT_TIMEOUT_MAX_MS     1000u
+#define FW_STATUS0_PERIOD_DEFAULT_MS   10u
+#define FW_STATUS1_PERIOD_DEFAULT_MS   100u
+#define FW_STATUS_PERIOD_MAX_MS        10000u
+#define FW_HEARTBEAT_TIMEOUT_MS        100u /* a heartbeat this old disables */
+#define FW_WATCHDOG_TIMEOUT_MS         50u  /* kicked by every control step */
+
 typedef struct fw_app_config {
     uint8_t device_number;        /* FRC CAN device number, 0..62 */
     uint16_t setpoint_timeout_ms; /* a setpoint older than this disables; 0 = default */

@@ -1,0 +1,462 @@
+/*
+ * fw_app.c - tick schedule, state machine and CAN frame handling (fw_app.h).
+ *
+ * Contexts: fw_isr_can_rx() (CAN RX ISR) only pushes into the SPSC ring; everything else
+ * runs in fw_isr_tick() (tick ISR), which owns all state below. fw_app_get_telemetry()
+ * copies it inside a critical section.
+ *
+ * One tick, in order: sample encoder and battery; age the heartbeat and setpoint; drain
+ * the RX ring; apply disables the ring had to drop; state machine (an output cut takes
+ * effect in this tick); every FW_TICKS_PER_STEP-th tick the control step and the
+ * watchdog kick; status frames; overrun check.
+ */
+#include "fw_app.h"
+
+#include <stdatomic.h>
+#include <stdbool.h>
+#include <string.h>
+
+#include "fw_ctl.h"
+#include "fw_loop.h"
+#include "fw_protocol.h"
+#include "fw_rx_ring.h"
+#include "gen/fw_gains.h"
+#include "hal_battery.h"
+#include "hal_can.h"
+#include "hal_critical.h"
+#include "hal_encoder.h"
+#include "hal_motor.h"
+#include "hal_tick.h"
+#include "hal_watchdog.h"
+
+#if (FW_CONTROL_HZ) < 1 || (FW_TICK_HZ % (FW_CONTROL_HZ)) != 0
+#error "FW_CONTROL_HZ must divide the 1 kHz tick"
+#endif
+
+/* Disables the RX ISR could not queue (ring full); applied after the drain. */
+#define FW_LOST_BROADCAST 1u
+#define FW_LOST_COMMAND   2u
+
+#define FW_AGE_MAX 0xFFFFFFFFu
+
+typedef struct fw_app_state {
+    bool initialized;
+    uint8_t device;
+    uint32_t setpoint_timeout; /* ticks */
+    uint32_t status0_period;   /* ticks */
+    uint32_t status1_period;   /* ticks */
+    fw_state state;
+    uint8_t latched;         /* FW_FAULT_* */
+    bool command_disabled;   /* FW_CMD_DISABLE latch */
+    bool broadcast_disabled; /* until the next accepted setpoint */
+    bool have_setpoint;
+    uint32_t setpoint_age; /* ticks since the last accepted setpoint */
+    bool have_heartbeat;
+    uint32_t heartbeat_age; /* ticks since the last valid heartbeat */
+    uint8_t heartbeat_flags;
+    bool need_reset; /* next closed-loop step starts from the estimate */
+    uint32_t ticks;
+    uint32_t control_steps;
+    uint32_t phase;     /* ticks since the last control step */
+    int32_t count;      /* latest good encoder count */
+    bool count_ok;      /* this tick's read succeeded */
+    bool period_ok;     /* every read since the last control step succeeded */
+    int32_t step_count; /* count at the last control step */
+    bool step_count_ok;
+    uint32_t battery_mv;
+    uint32_t rejected;
+    uint32_t overruns;
+    uint32_t status0_due; /* ticks until the next status 0 */
+    uint32_t status1_due;
+    bool identity_requested;
+} fw_app_state;
+
+static fw_app_state fw_app;
+static fw_rx_ring fw_app_ring;
+static atomic_uint fw_app_lost_disables; /* FW_LOST_*; RX ISR sets, tick clears */
+static atomic_uint fw_app_in_tick;
+static atomic_uint fw_app_reentries; /* ticks that found the previous one still running */
+
+static uint32_t fw_age_inc(uint32_t age) {
+    return age == FW_AGE_MAX ? age : age + 1u;
+}
+
+/* a - b for counts that wrap modulo 2^32, without implementation-defined casts */
+static int32_t fw_count_delta(int32_t a, int32_t b) {
+    const uint32_t d = (uint32_t)a - (uint32_t)b;
+    if (d <= (uint32_t)INT32_MAX) {
+        return (int32_t)d;
+    }
+    return -(int32_t)(~d) - 1;
+}
+
+static void fw_output_off(void) {
+    hal_motor_disable();
+    fw_ctl_output_off();
+}
+
+/* ---- frame handling (tick context) ---- */
+
+static void fw_reject(void) {
+    fw_app.rejected++;
+}
+
+static void fw_broadcast_disable(void) {
+    fw_app.broadcast_disabled = true;
+    fw_app.have_setpoint = false;
+}
+
+static void fw_handle_own(const hal_can_frame *f) {
+    const fw_can_addr a = fw_can_split_id(f->id);
+    if (a.device_type != FW_CAN_DEVICE_TYPE || a.manufacturer != FW_CAN_MANUFACTURER ||
+        a.device_number != fw_app.device || a.api_class != FW_API_CLASS_CONTROL) {
+        fw_reject();
+        return;
+    }
+    switch (a.api_index) {
+    case FW_API_SETPOINT:
+        if (f->dlc != FW_SETPOINT_DLC ||
+            fw_ctl_set_reference(fw_get_u32le(f->data)) != FW_CTL_REF_OK) {
+            fw_reject();
+            return;
+        }
+        fw_app.have_setpoint = true;
+        fw_app.setpoint_age = 0;
+        fw_app.broadcast_disabled = false;
+        return;
+    case FW_API_COMMAND:
+        if (f->dlc != FW_COMMAND_DLC || f->data[0] > FW_CMD_CLEAR) {
+            fw_reject();
+            return;
+        }
+        if (f->data[0] == FW_CMD_DISABLE) {
+            fw_app.command_disabled = true;
+        } else {
+            fw_app.command_disabled = false;
+            fw_app.latched = 0;
+        }
+        return;
+    case FW_API_IDENTITY_REQ:
+        if (f->dlc != FW_IDENTITY_REQ_DLC) {
+            fw_reject();
+            return;
+        }
+        fw_app.identity_requested = true;
+        return;
+    default:
+        fw_reject();
+        return;
+    }
+}
+
+static void fw_handle_frame(const hal_can_frame *f) {
+    if (f->dlc > 8u || (f->id & ~HAL_CAN_EXT_ID_MASK) != 0u) {
+        fw_reject();
+        return;
+    }
+    if (f->id == FW_CAN_BROADCAST_DISABLE_ID) {
+        fw_broadcast_disable(); /* any DLC: never ignore a disable */
+        return;
+    }
+    if (f->id == FW_CAN_HEARTBEAT_ID) {
+        if (f->dlc != FW_HEARTBEAT_DLC) {
+            fw_reject();
+            return;
+        }
+        fw_app.heartbeat_flags = f->data[FW_HEARTBEAT_FLAGS_BYTE];
+        fw_app.have_heartbeat = true;
+        fw_app.heartbeat_age = 0;
+        return;
+    }
+    fw_handle_own(f);
+}
+
+void fw_isr_can_rx(const hal_can_frame *frame) {
+    if (fw_rx_ring_push(&fw_app_ring, frame)) {
+        return;
+    }
+    /* Ring full (counted by the ring). A dropped disable must still take effect. */
+    const uint32_t disable_cmd = FW_CAN_OWN_ID(FW_API_CLASS_CONTROL, FW_API_COMMAND, fw_app.device);
+    if (frame->id == FW_CAN_BROADCAST_DISABLE_ID) {
+        atomic_fetch_or(&fw_app_lost_disables, FW_LOST_BROADCAST);
+    } else if (frame->id == disable_cmd && frame->dlc == FW_COMMAND_DLC &&
+               frame->data[0] == FW_CMD_DISABLE) {
+        atomic_fetch_or(&fw_app_lost_disables, FW_LOST_COMMAND);
+    }
+}
+
+/* ---- safety and state ---- */
+
+static uint8_t fw_inhibits(void) {
+    uint8_t bits = 0;
+    if (!fw_app.have_heartbeat || fw_app.heartbeat_age >= FW_HEARTBEAT_TIMEOUT_MS) {
+        bits |= FW_INHIBIT_HEARTBEAT;
+    } else {
+        const uint8_t need = FW_HEARTBEAT_ENABLED | FW_HEARTBEAT_SYSWATCHDOG;
+        if ((fw_app.heartbeat_flags & need) != need) {
+            bits |= FW_INHIBIT_ROBOT;
+        }
+    }
+    if (!fw_app.have_setpoint || fw_app.setpoint_age >= fw_app.setpoint_timeout) {
+        bits |= FW_INHIBIT_SETPOINT;
+    }
+    if (fw_app.command_disabled || fw_app.broadcast_disabled) {
+        bits |= FW_INHIBIT_COMMAND;
+    }
+    return bits;
+}
+
+static void fw_update_state(void) {
+    fw_state next = FW_STATE_DISABLED;
+    if (fw_app.latched != 0u) {
+        next = FW_STATE_FAULT;
+    } else if (fw_inhibits() == 0u) {
+        next = FW_STATE_ENABLED;
+    }
+    if (next == FW_STATE_ENABLED && fw_app.state != FW_STATE_ENABLED) {
+        fw_app.need_reset = true;
+    }
+    if (next != FW_STATE_ENABLED && fw_app.state == FW_STATE_ENABLED) {
+        fw_output_off(); /* now, not at the next control step */
+    }
+    fw_app.state = next;
+}
+
+static void fw_latch(uint8_t fault) {
+    fw_app.latched |= fault;
+}
+
+static void fw_control_step(void) {
+    const bool valid = fw_app.step_count_ok && fw_app.period_ok && fw_app.count_ok;
+    const bool closed = fw_app.state == FW_STATE_ENABLED;
+    int32_t duty = 0;
+    unsigned faults = 0;
+    if (valid) {
+        if (closed && fw_app.need_reset) {
+            fw_ctl_reset_to_estimate();
+            fw_app.need_reset = false;
+        }
+        faults = fw_ctl_step(fw_count_delta(fw_app.count, fw_app.step_count), closed,
+                             fw_app.battery_mv, &duty);
+    } else {
+        faults = FW_CTL_ENCODER_FAULT; /* no measurement over this period */
+    }
+    if ((faults & FW_CTL_ENCODER_FAULT) != 0u) {
+        fw_latch(FW_FAULT_ENCODER);
+    }
+    if ((faults & FW_CTL_BATTERY_FAULT) != 0u) {
+        fw_latch(FW_FAULT_BATTERY);
+    }
+    if (faults != 0u) {
+        fw_update_state();
+    }
+    if (fw_app.state == FW_STATE_ENABLED) {
+        if (hal_motor_set_duty(duty) != HAL_OK) {
+            fw_output_off();
+        }
+    } else {
+        fw_output_off();
+    }
+    fw_app.step_count = fw_app.count;
+    fw_app.step_count_ok = fw_app.count_ok;
+    fw_app.period_ok = true;
+    fw_app.control_steps++;
+    hal_watchdog_kick();
+}
+
+/* ---- status frames ---- */
+
+static void fw_send_status0(void) {
+    fw_ctl_status cs;
+    fw_status0 s;
+    hal_can_frame f;
+    fw_ctl_get_status(&cs);
+    s.xhat_f32 = cs.xhat_f32;
+    s.u_mv = cs.u_mv;
+    s.state = (uint8_t)fw_app.state;
+    s.faults = (uint8_t)(fw_app.latched | fw_inhibits());
+    fw_encode_status0(&s, fw_app.device, &f);
+    (void)hal_can_send(&f); /* a full TX queue drops and counts in the HAL */
+}
+
+static void fw_send_status1(void) {
+    fw_ctl_status cs;
+    fw_status1 s;
+    hal_can_frame f;
+    fw_ctl_get_status(&cs);
+    s.y_dradps = cs.y_dradps;
+    s.r_dradps = cs.r_dradps;
+    s.battery_dv = fw_battery_dv(fw_app.battery_mv);
+    s.rejected_frames = fw_counter_u8(fw_app.rejected);
+    s.rx_overflows = fw_counter_u8(fw_rx_ring_overflows(&fw_app_ring));
+    s.overruns = fw_counter_u8(fw_app.overruns);
+    fw_encode_status1(&s, fw_app.device, &f);
+    (void)hal_can_send(&f);
+}
+
+static void fw_send_identity(void) {
+    fw_identity s;
+    hal_can_frame f;
+    s.version_major = FW_VERSION_MAJOR;
+    s.version_minor = FW_VERSION_MINOR;
+    s.impl = fw_ctl_impl;
+    s.control_hz = (uint16_t)(FW_CONTROL_HZ);
+    s.gains_hash = (uint32_t)(FW_GAINS_HASH);
+    fw_encode_identity(&s, fw_app.device, &f);
+    (void)hal_can_send(&f);
+}
+
+static void fw_status_frames(void) {
+    if (--fw_app.status0_due == 0u) {
+        fw_app.status0_due = fw_app.status0_period;
+        fw_send_status0();
+    }
+    if (--fw_app.status1_due == 0u) {
+        fw_app.status1_due = fw_app.status1_period;
+        fw_send_status1();
+    }
+    if (fw_app.identity_requested) {
+        fw_app.identity_requested = false;
+        fw_send_identity();
+    }
+}
+
+/* ---- the tick ---- */
+
+static void fw_tick_body(void) {
+    hal_encoder_sample enc;
+    hal_can_frame f;
+
+    fw_app.ticks++;
+    fw_app.count_ok = hal_encoder_read(&enc) == HAL_OK;
+    if (fw_app.count_ok) {
+        fw_app.count = enc.count;
+    } else {
+        fw_app.period_ok = false;
+        fw_latch(FW_FAULT_ENCODER);
+    }
+    fw_app.battery_mv = hal_battery_mv();
+    if (fw_app.battery_mv < FW_BATTERY_MIN_MV || fw_app.battery_mv > FW_BATTERY_MAX_MV) {
+        fw_latch(FW_FAULT_BATTERY);
+    }
+
+    fw_app.heartbeat_age = fw_age_inc(fw_app.heartbeat_age);
+    fw_app.setpoint_age = fw_age_inc(fw_app.setpoint_age);
+    /* bounded: a frame flood cannot stretch the tick past one ring's worth */
+    for (unsigned i = 0; i < FW_RX_RING_SIZE && fw_rx_ring_pop(&fw_app_ring, &f); i++) {
+        fw_handle_frame(&f);
+    }
+    const unsigned lost = atomic_exchange(&fw_app_lost_disables, 0u);
+    if ((lost & FW_LOST_BROADCAST) != 0u) {
+        fw_broadcast_disable();
+    }
+    if ((lost & FW_LOST_COMMAND) != 0u) {
+        fw_app.command_disabled = true;
+    }
+
+    fw_update_state();
+    if (++fw_app.phase >= FW_TICKS_PER_STEP) {
+        fw_app.phase = 0;
+        fw_control_step();
+    }
+    fw_status_frames();
+}
+
+void fw_isr_tick(void) {
+    if (atomic_exchange(&fw_app_in_tick, 1u) != 0u) {
+        /* entered while the previous tick still runs: cut the output, let it account */
+        hal_motor_disable();
+        atomic_fetch_add(&fw_app_reentries, 1u);
+        return;
+    }
+    if (!fw_app.initialized) {
+        hal_motor_disable();
+        atomic_store(&fw_app_in_tick, 0u);
+        return;
+    }
+    fw_tick_body();
+    const unsigned reentries = atomic_exchange(&fw_app_reentries, 0u);
+    const bool late = hal_tick_pending();
+    if (reentries != 0u || late) {
+        fw_app.overruns += reentries + (late ? 1u : 0u);
+        fw_latch(FW_FAULT_OVERRUN);
+        fw_update_state();
+        fw_output_off();
+    }
+    atomic_store(&fw_app_in_tick, 0u);
+}
+
+/* ---- thread context ---- */
+
+static bool fw_period_ok(uint16_t ms, uint32_t max) {
+    return ms >= 1u && ms <= max;
+}
+
+hal_status fw_app_init(const fw_app_config *cfg) {
+    if (cfg == NULL || cfg->device_number > FW_CAN_DEVICE_MAX) {
+        return HAL_EINVAL;
+    }
+    const uint16_t sp = cfg->setpoint_timeout_ms ? cfg->setpoint_timeout_ms
+                                                 : (uint16_t)FW_SETPOINT_TIMEOUT_DEFAULT_MS;
+    const uint16_t p0 =
+        cfg->status0_period_ms ? cfg->status0_period_ms : (uint16_t)FW_STATUS0_PERIOD_DEFAULT_MS;
+    const uint16_t p1 =
+        cfg->status1_period_ms ? cfg->status1_period_ms : (uint16_t)FW_STATUS1_PERIOD_DEFAULT_MS;
+    if (!fw_period_ok(sp, FW_SETPOINT_TIMEOUT_MAX_MS) ||
+        !fw_period_ok(p0, FW_STATUS_PERIOD_MAX_MS) || !fw_period_ok(p1, FW_STATUS_PERIOD_MAX_MS)) {
+        return HAL_EINVAL;
+    }
+
+    hal_motor_disable();
+    (void)hal_motor_set_idle(HAL_MOTOR_COAST); /* a heavy flywheel spins down freely */
+
+    memset(&fw_app, 0, sizeof fw_app);
+    fw_app.device = cfg->device_number;
+    /* 1 tick = 1 ms */
+    fw_app.setpoint_timeout = sp;
+    fw_app.status0_period = p0;
+    fw_app.status1_period = p1;
+    fw_app.status0_due = p0;
+    fw_app.status1_due = p1;
+    fw_app.state = FW_STATE_DISABLED;
+    fw_app.heartbeat_age = FW_AGE_MAX;
+    fw_app.setpoint_age = FW_AGE_MAX;
+    fw_app.period_ok = true;
+    fw_rx_ring_init(&fw_app_ring);
+    atomic_store(&fw_app_lost_disables, 0u);
+    atomic_store(&fw_app_in_tick, 0u);
+    atomic_store(&fw_app_reentries, 0u);
+    fw_ctl_init();
+
+    const hal_can_filter filters[3] = {
+        {FW_CAN_OWN_ID(0u, 0u, cfg->device_number), FW_CAN_DEVICE_MASK},
+        {FW_CAN_HEARTBEAT_ID, HAL_CAN_EXT_ID_MASK},
+        {FW_CAN_BROADCAST_DISABLE_ID, HAL_CAN_EXT_ID_MASK},
+    };
+    hal_status st = hal_can_start(filters, 3u);
+    if (st != HAL_OK) {
+        return st;
+    }
+    st = hal_watchdog_start(FW_WATCHDOG_TIMEOUT_MS);
+    if (st != HAL_OK) {
+        return st;
+    }
+    fw_app.initialized = true;
+    return HAL_OK;
+}
+
+void fw_app_get_telemetry(fw_telemetry *out) {
+    memset(out, 0, sizeof *out);
+    const hal_irq_state irq = hal_critical_enter();
+    out->ticks = fw_app.ticks;
+    out->control_steps = fw_app.control_steps;
+    out->state = (uint8_t)fw_app.state;
+    out->faults = (uint8_t)(fw_app.latched | fw_inhibits());
+    out->rejected_frames = fw_app.rejected;
+    out->rx_overflows = fw_rx_ring_overflows(&fw_app_ring);
+    out->overruns = fw_app.overruns;
+    const uint32_t mv = fw_app.battery_mv;
+    fw_ctl_get_telemetry(out);
+    hal_critical_exit(irq);
+    out->battery_v = (float)mv / 1000.0f;
+}

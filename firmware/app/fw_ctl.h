@@ -1,0 +1,71 @@
+/*
+ * fw_ctl.h - the one internal interface to the controller implementation.
+ *
+ * Exactly one of fw_ctl_f32.c (float loop) or fw_ctl_q.c (fixed-point loop) is linked; the
+ * rest of firmware/app sees only this header, so the state machine, protocol and schedule
+ * are the same code in both builds. The gains are the generated ones for FW_CONTROL_HZ.
+ *
+ * Every function except fw_ctl_get_telemetry() is ISR-safe and, in the fixed-point build,
+ * integer-only (no soft-float on an FPU-less core).
+ */
+#ifndef FW_CTL_H
+#define FW_CTL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "fw_app.h"
+
+#ifndef FW_CONTROL_HZ
+#error "FW_CONTROL_HZ must be set by the build (-DFW_CONTROL_HZ=50 or 1000)"
+#endif
+
+#define FW_TICKS_PER_STEP (FW_TICK_HZ / (FW_CONTROL_HZ))
+
+/* FW_IMPL_FLOAT or FW_IMPL_FIXED (identity frame). */
+extern const uint8_t fw_ctl_impl;
+
+typedef enum fw_ctl_ref_status {
+    FW_CTL_REF_OK = 0,
+    FW_CTL_REF_NOT_FINITE = 1, /* NaN or infinity */
+    FW_CTL_REF_RANGE = 2,      /* |r| > r_max (free speed) */
+} fw_ctl_ref_status;
+
+/* fw_ctl_step() result bits. */
+#define FW_CTL_BATTERY_FAULT 1u /* battery reading unusable: duty 0 */
+#define FW_CTL_ENCODER_FAULT 2u /* measured |velocity| beyond 2 * r_max */
+
+/* Estimate 0, reference 0, output 0. */
+void fw_ctl_init(void);
+
+/* Validate a float32 setpoint (rad/s, its IEEE-754 bits); store it as the reference
+ * only when FW_CTL_REF_OK. */
+fw_ctl_ref_status fw_ctl_set_reference(uint32_t f32_bits);
+
+/* LinearSystemLoop.reset(xhat): keep the estimate, r_prev = xhat, u = 0. Called right
+ * before the first closed-loop step after (re-)enabling, so there is no voltage jump. */
+void fw_ctl_reset_to_estimate(void);
+
+/* One control step on `counts` encoder counts over the last control period.
+ * closed_loop: full loop step, *duty_q15 = compensated output.
+ * otherwise: estimator only (correct, then predict with u = 0), *duty_q15 = 0.
+ * Returns FW_CTL_* fault bits (0 when fine); on any fault *duty_q15 = 0. */
+unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int32_t *duty_q15);
+
+/* The output was cut between steps (disable): report u = 0 from now on. */
+void fw_ctl_output_off(void);
+
+typedef struct fw_ctl_status {
+    uint32_t xhat_f32; /* estimate, float32 bits, rad/s */
+    int16_t u_mv;      /* applied voltage, mV */
+    int16_t y_dradps;  /* measured velocity, 0.1 rad/s */
+    int16_t r_dradps;  /* reference, 0.1 rad/s */
+} fw_ctl_status;
+
+/* Status-frame fields, rounded and saturated. */
+void fw_ctl_get_status(fw_ctl_status *out);
+
+/* Fills r, y, xhat and u of *out. Thread only (converts to float). */
+void fw_ctl_get_telemetry(fw_telemetry *out);
+
+#endif /* FW_CTL_H */

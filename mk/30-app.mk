@@ -1,0 +1,102 @@
+# firmware/app: tick schedule, state machine, CAN protocol; mock HAL; its tests and fuzzing.
+#
+# ---- For the ports (host_sim, hal/stm32f4): compile the same sources with your compiler ----
+#   FW_CORE_SRCS        firmware/control/*.c + the common firmware/app/*.c
+#   FW_CTL_SRC_float    the float controller adapter      } link exactly one
+#   FW_CTL_SRC_fixed    the fixed-point controller adapter }
+#   $(call fw_app_cppflags,HZ)   include paths + -DFW_CONTROL_HZ=HZ (HZ = 50 or 1000); the
+#                       app includes the generated gains as "gen/fw_gains.h", hence -I$(BUILD)
+#   FW_APP_HDRS         headers to depend on, plus $(GAINS_H) (the generated gains)
+# e.g.  $(CC) $(CORE_CFLAGS) $(call fw_app_cppflags,1000) -c $(FW_CTL_SRC_fixed) ...
+#
+# ---- Targets ----
+#   make test-app        cmocka suite, float/fixed x 50/1000 Hz, under ASan+UBSan
+#   make test-protocol   pytest: the DBC (cantools) against the firmware via build/tests/app/harness-*
+#   make test-fuzz       libFuzzer on the frame handler + ticks for 60 s, fails on any crash
+#   make fuzz            the same, open-ended (FUZZ_VARIANT=fixed-50 by default, FUZZ_ARGS=...)
+
+GAINS_H ?= $(GEN)/fw_gains.h
+# Where "gen/fw_gains.h" is found; override only to develop against a stand-in.
+FW_GAINS_ROOT ?= $(BUILD)
+
+FW_CTL_SRC_float := firmware/app/fw_ctl_f32.c
+FW_CTL_SRC_fixed := firmware/app/fw_ctl_q.c
+FW_CONTROL_SRCS ?= $(sort $(wildcard firmware/control/*.c))
+FW_APP_SRCS := $(filter-out $(FW_CTL_SRC_float) $(FW_CTL_SRC_fixed),$(sort $(wildcard firmware/app/*.c)))
+FW_CORE_SRCS := $(FW_CONTROL_SRCS) $(FW_APP_SRCS)
+FW_APP_HDRS := $(wildcard firmware/app/*.h firmware/control/*.h hal/*.h)
+fw_app_cppflags = $(INCLUDES) -I$(FW_GAINS_ROOT) -DFW_CONTROL_HZ=$(1)
+
+HAL_MOCK_SRCS := hal/mock/hal_mock.c
+FW_APP_RATES := 50 1000
+FW_APP_IMPLS := float fixed
+FW_APP_VARIANTS := $(foreach i,$(FW_APP_IMPLS),$(foreach r,$(FW_APP_RATES),$(i)-$(r)))
+
+APP_TEST_DIR := $(BUILD)/tests/app
+APP_TEST_DEPS := $(FW_APP_HDRS) $(wildcard hal/mock/*.h tests/app/*.h) $(GAINS_H) mk/30-app.mk
+APP_TEST_LIBS := -lcmocka
+
+# $(1) = impl, $(2) = rate: objects of the firmware + mock HAL (CORE_CFLAGS, sanitized),
+# the cmocka binaries and the protocol harness for that variant.
+define fw_app_variant
+$(APP_TEST_DIR)/$(1)-$(2)/o/%.o: %.c $(APP_TEST_DEPS)
+	@mkdir -p $$(@D)
+	$(CC) $(CORE_CFLAGS) $(SAN) $(call fw_app_cppflags,$(2)) -Ihal/mock -c $$< -o $$@
+
+$(APP_TEST_DIR)/$(1)-$(2)/t/%.o: tests/app/%.c $(APP_TEST_DEPS)
+	@mkdir -p $$(@D)
+	$(CC) $(HOST_CFLAGS) $(SAN) $(call fw_app_cppflags,$(2)) -Ihal/mock -Itests/app -c $$< -o $$@
+
+APP_OBJS_$(1)-$(2) := $(patsubst %.c,$(APP_TEST_DIR)/$(1)-$(2)/o/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(1)) $(HAL_MOCK_SRCS))
+
+$(APP_TEST_DIR)/test-app-$(1)-$(2): $$(APP_OBJS_$(1)-$(2)) $(APP_TEST_DIR)/$(1)-$(2)/t/test_app.o
+	$(CC) $(SAN) $$^ $(APP_TEST_LIBS) -o $$@
+
+$(APP_TEST_DIR)/test-f32bits-$(1)-$(2): $$(APP_OBJS_$(1)-$(2)) $(APP_TEST_DIR)/$(1)-$(2)/t/test_f32bits.o
+	$(CC) $(SAN) $$^ $(APP_TEST_LIBS) -o $$@
+
+$(APP_TEST_DIR)/harness-$(1)-$(2): $$(APP_OBJS_$(1)-$(2)) $(APP_TEST_DIR)/$(1)-$(2)/t/fw_harness.o
+	$(CC) $(SAN) $$^ -o $$@
+endef
+$(foreach v,$(FW_APP_VARIANTS),$(eval $(call fw_app_variant,$(firstword $(subst -, ,$(v))),$(lastword $(subst -, ,$(v))))))
+
+APP_TEST_BINS := $(foreach v,$(FW_APP_VARIANTS),$(APP_TEST_DIR)/test-app-$(v))
+APP_HARNESS_BINS := $(foreach v,$(FW_APP_VARIANTS),$(APP_TEST_DIR)/harness-$(v))
+
+.PHONY: test-app test-protocol test-fuzz fuzz
+TEST_SUITES += test-app test-protocol test-fuzz
+
+# f32bits is integer code shared by both builds: one variant is enough.
+test-app: $(APP_TEST_BINS) $(APP_TEST_DIR)/test-f32bits-fixed-50
+	@set -e; for t in $^; do echo "--- $$t"; $$t; done
+
+test-protocol: $(APP_HARNESS_BINS)
+	FW_HARNESS_DIR=$(APP_TEST_DIR) FW_GAINS_H=$(GAINS_H) $(PY) -m pytest -q tests/app
+
+# ---- fuzzing (clang, libFuzzer) ----
+FUZZ_CC := clang
+FUZZ_DIR := $(BUILD)/tests/fuzz
+FUZZ_VARIANT ?= fixed-50
+FUZZ_ARGS ?=
+FUZZ_FLAGS := -std=c11 $(CORE_WARN) -O1 -g -fsanitize=fuzzer,address,undefined \
+    -fno-sanitize-recover=all -fno-omit-frame-pointer
+
+# $(1) = impl, $(2) = rate
+define fw_fuzz_variant
+$(FUZZ_DIR)/fuzz-frames-$(1)-$(2): $(FW_CORE_SRCS) $(FW_CTL_SRC_$(1)) $(HAL_MOCK_SRCS) tests/fuzz/fuzz_frames.c $(APP_TEST_DEPS)
+	@mkdir -p $$(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(call fw_app_cppflags,$(2)) -Ihal/mock \
+	    $(FW_CORE_SRCS) $(FW_CTL_SRC_$(1)) $(HAL_MOCK_SRCS) tests/fuzz/fuzz_frames.c -o $$@
+endef
+$(foreach v,$(FW_APP_VARIANTS),$(eval $(call fw_fuzz_variant,$(firstword $(subst -, ,$(v))),$(lastword $(subst -, ,$(v))))))
+
+# The committed seeds stay untouched: new inputs go to a scratch corpus under build/.
+test-fuzz: $(FUZZ_DIR)/fuzz-frames-$(FUZZ_VARIANT)
+	@mkdir -p $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) $(FUZZ_DIR)/artifacts
+	$< -max_total_time=60 -timeout=10 -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_DIR)/artifacts/ $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) tests/fuzz/corpus
+
+fuzz: $(FUZZ_DIR)/fuzz-frames-$(FUZZ_VARIANT)
+	@mkdir -p $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) $(FUZZ_DIR)/artifacts
+	$< -timeout=10 -artifact_prefix=$(FUZZ_DIR)/artifacts/ $(FUZZ_ARGS) \
+	    $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) tests/fuzz/corpus
