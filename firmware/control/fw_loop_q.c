@@ -1,0 +1,39 @@
+/*
+ * fw_loop_q.c - one steady-state LinearSystemLoop step in fixed point.
+ *
+ * Same order as fw_loop_f32_step (see there). Formats (fw_gains_q):
+ *   velocity raw v = rad/s * 2^vel_frac, voltage raw = volts * 2^volt_frac, int32.
+ * Every coefficient is applied by fw_q_mul(): 64-bit product (|mul * x| <= 2^62),
+ * round half away from zero on the magnitude, result kept in int64.
+ */
+#include "fw_loop.h"
+#include "fw_q.h"
+
+void fw_loop_q_reset(fw_loop_q *loop, int32_t x0) {
+    loop->xhat = x0;
+    loop->r_prev = x0;
+    loop->u = 0;
+}
+
+/*
+ * Scaling and overflow:
+ *   in:  r, y velocity format, any int32. State xhat, r_prev velocity format.
+ *   out: u voltage format in [-u_max, u_max] (u_max < 0 is taken as 0).
+ *   Differences y - xhat and r - xc are formed in int64 and saturated to int32: exact
+ *   whenever |difference| < 2^31 LSB (2^(31 - vel_frac) rad/s), which covers every
+ *   reference up to r_max; beyond that u is saturated anyway.
+ *   Each coefficient term is rounded once to the output LSB (error <= 1/2 LSB) and
+ *   clamped to +-2^61; the two- and three-term sums are int64 (< 2^63), then
+ *   saturated: xhat to int32, u to +-u_max. Nothing wraps for any input.
+ */
+int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t y) {
+    const int32_t xc =
+        fw_q_sat32((int64_t)loop->xhat + fw_q_mul(g->kalman_k, fw_q_sub_sat(y, loop->xhat)));
+    const int64_t usum = fw_q_mul(g->lqr_k, fw_q_sub_sat(r, xc)) + fw_q_mul(g->ff_r, r) -
+                         fw_q_mul(g->ff_rprev, loop->r_prev);
+    const int32_t u = fw_q_clamp_sym(usum, g->u_max);
+    loop->xhat = fw_q_sat32(fw_q_mul(g->ad, xc) + fw_q_mul(g->bd, u));
+    loop->r_prev = r;
+    loop->u = u;
+    return u;
+}

@@ -1,0 +1,101 @@
+/*
+ * fw_q.h - saturating, rounding fixed-point primitives used by the _q functions.
+ *
+ * All arithmetic that could overflow is done in int64_t on operands whose range is
+ * stated below, then saturated back to int32_t. Right shifts are only ever applied to
+ * unsigned magnitudes, so no implementation-defined shift of a negative value occurs.
+ * Rounding is to nearest, ties away from zero. Static inline: usable from an ISR,
+ * no globals, no libm.
+ */
+#ifndef FW_Q_H
+#define FW_Q_H
+
+#include <stdint.h>
+
+#include "fw_gains.h"
+
+/* Largest magnitude of one term in an int64 sum of up to three terms: 3 * 2^61 < 2^63. */
+#define FW_Q_TERM_MAX ((int64_t)1 << 61)
+
+/* Saturate an int64 to int32: [INT32_MIN, INT32_MAX]. */
+static inline int32_t fw_q_sat32(int64_t v) {
+    if (v > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (v < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)v;
+}
+
+/* Clamp an int64 to [-FW_Q_TERM_MAX, FW_Q_TERM_MAX] so that three such terms add without
+ * overflow. A term this large is far outside every int32 format, so the final saturation
+ * gives the same answer whenever the true sum is also out of range. */
+static inline int64_t fw_q_term(int64_t v) {
+    if (v > FW_Q_TERM_MAX) {
+        return FW_Q_TERM_MAX;
+    }
+    if (v < -FW_Q_TERM_MAX) {
+        return -FW_Q_TERM_MAX;
+    }
+    return v;
+}
+
+/* |v| as uint64_t, defined for every v including INT64_MIN (gives 2^63). */
+static inline uint64_t fw_q_mag64(int64_t v) {
+    return v < 0 ? (uint64_t)0 - (uint64_t)v : (uint64_t)v;
+}
+
+/*
+ * round_half_away(v / 2^shift).
+ * Scaling and overflow: v any int64; result magnitude <= 2^(63-shift) + 1.
+ * The magnitude is rounded (add 2^(shift-1), shift right) then the sign is put back,
+ * so ties go away from zero and -x rounds to exactly -(x rounded). shift 0 returns v.
+ * shift >= 64 returns 0 (|v| / 2^64 <= 1/2; the single tie, v = INT64_MIN, gives 0 too).
+ */
+static inline int64_t fw_q_rshift_round(int64_t v, unsigned shift) {
+    if (shift == 0u) {
+        return v;
+    }
+    if (shift >= 64u) {
+        return 0;
+    }
+    const uint64_t mag = fw_q_mag64(v); /* <= 2^63 */
+    /* <= 2^63 + 2^62 < 2^64: no wrap. Result <= 2^62 + 1/2 rounded: fits int64. */
+    const uint64_t r = (mag + ((uint64_t)1 << (shift - 1u))) >> shift;
+    return v < 0 ? -(int64_t)r : (int64_t)r;
+}
+
+/*
+ * Apply a coefficient: round_half_away(c.mul * x / 2^c.shift), kept in int64.
+ * Scaling and overflow: |c.mul| <= 2^31 and |x| <= 2^31, so |c.mul * x| <= 2^62 fits
+ * int64 exactly. The result is clamped to +-FW_Q_TERM_MAX (only reachable with shift 0
+ * or 1), so up to three results can be summed in int64 without overflow.
+ */
+static inline int64_t fw_q_mul(fw_qcoef c, int32_t x) {
+    return fw_q_term(fw_q_rshift_round((int64_t)c.mul * (int64_t)x, c.shift));
+}
+
+/* a - b saturated to int32: exact whenever the true difference fits. */
+static inline int32_t fw_q_sub_sat(int32_t a, int32_t b) {
+    return fw_q_sat32((int64_t)a - (int64_t)b);
+}
+
+/* a + b saturated to int32. */
+static inline int32_t fw_q_add_sat(int32_t a, int32_t b) {
+    return fw_q_sat32((int64_t)a + (int64_t)b);
+}
+
+/* Clamp v to [-lim, lim]; a negative lim is taken as 0. */
+static inline int32_t fw_q_clamp_sym(int64_t v, int32_t lim) {
+    const int64_t l = lim < 0 ? 0 : (int64_t)lim;
+    if (v > l) {
+        return (int32_t)l;
+    }
+    if (v < -l) {
+        return (int32_t)(-l);
+    }
+    return (int32_t)v;
+}
+
+#endif /* FW_Q_H */

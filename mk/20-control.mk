@@ -1,0 +1,31 @@
+# Control core (firmware/control): host objects, flywheel-replay, tests, bench.
+#
+# FW_CONTROL_SRCS is what any program running the control step compiles, with
+# $(CORE_CFLAGS) (the app's and ports' fragments may use it).
+FW_CONTROL_SRCS := $(sort $(wildcard firmware/control/*.c))
+FW_CONTROL_HDRS := $(wildcard firmware/control/*.h)
+
+CTL_OBJ := $(BUILD)/host/obj/control
+CTL_SAN_OBJ := $(BUILD)/tests/control/obj
+CTL_OBJS := $(patsubst firmware/control/%.c,$(CTL_OBJ)/%.o,$(FW_CONTROL_SRCS))
+CTL_SAN_OBJS := $(patsubst firmware/control/%.c,$(CTL_SAN_OBJ)/%.o,$(FW_CONTROL_SRCS))
+
+$(CTL_OBJ)/%.o: firmware/control/%.c $(FW_CONTROL_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(CORE_CFLAGS) -Ifirmware/control -c $< -o $@
+
+$(CTL_SAN_OBJ)/%.o: firmware/control/%.c $(FW_CONTROL_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(CORE_CFLAGS) $(SAN) -Ifirmware/control -c $< -o $@
+
+# ---- flywheel-replay (C++17, nlohmann-json, calls the C core) ----
+HOST_BINS += $(HOST_BIN)/flywheel-replay
+$(HOST_BIN)/flywheel-replay: tools/flywheel-replay/flywheel_replay.cpp $(CTL_OBJS) $(FW_CONTROL_HDRS)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) -Ifirmware/control $< $(CTL_OBJS) -o $@
+
+# Sanitized copy the pytest suite runs (ASan + UBSan over the same sources).
+CTL_REPLAY_SAN := $(BUILD)/tests/control/flywheel-replay-san
+$(CTL_REPLAY_SAN): tools/flywheel-replay/flywheel_replay.cpp $(CTL_SAN_OBJS) $(FW_CONTROL_HDRS)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) $(SAN) -Ifirmware/control $< $(CTL_SAN_OBJS) -o $@

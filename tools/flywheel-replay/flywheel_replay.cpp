@@ -1,0 +1,329 @@
+// flywheel-replay - runs the firmware's control step (firmware/control, the very same
+// sources the target compiles) over a CSV of references and measurements.
+//
+//   flywheel-replay --gains G.json --impl float|fixed [--rate HZ]  < r,y CSV  > u,xhat CSV
+//
+// Input: header `r,y`, then one row per control step (rad/s). Output: header `u,xhat`,
+// per row the clamped voltage that step applied and xhat after predict, `%.9g`.
+// Fixed mode converts r and y to the velocity format with round-to-nearest (ties away
+// from zero) and saturation, and prints u and xhat back in volts and rad/s.
+// Any malformed input is reported with its line (or JSON key) and exits 2.
+#include <cerrno>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+extern "C" {
+#include "fw_loop.h"
+}
+
+namespace {
+
+using nlohmann::json;
+
+struct Fail {
+    std::string msg;
+};
+
+[[noreturn]] void fail(const std::string &m) {
+    throw Fail{m};
+}
+
+const char k_usage[] = "usage: flywheel-replay --gains G.json --impl float|fixed [--rate HZ]\n"
+                       "  stdin: CSV header r,y (rad/s); stdout: CSV header u,xhat (V, rad/s)\n";
+
+const json &member(const json &obj, const std::string &key, const std::string &where) {
+    if (!obj.is_object()) {
+        fail(where + ": not a JSON object");
+    }
+    auto it = obj.find(key);
+    if (it == obj.end()) {
+        fail(where + "." + key + ": missing");
+    }
+    return *it;
+}
+
+double finite_number(const json &v, const std::string &where) {
+    if (!v.is_number()) {
+        fail(where + ": " + v.dump() + " is not a number");
+    }
+    double d = v.get<double>();
+    if (!std::isfinite(d)) {
+        fail(where + ": " + v.dump() + " is not finite");
+    }
+    return d;
+}
+
+// A scalar, or a 1x1 matrix [[x]] (the schema writes matrices as lists of rows).
+double scalar(const json &obj, const std::string &key, const std::string &where) {
+    const json &v = member(obj, key, where);
+    const std::string w = where + "." + key;
+    if (v.is_array()) {
+        if (v.size() != 1 || !v[0].is_array() || v[0].size() != 1) {
+            fail(w + ": " + v.dump() + " is not a 1x1 matrix [[x]]");
+        }
+        return finite_number(v[0][0], w + "[0][0]");
+    }
+    return finite_number(v, w);
+}
+
+float to_float(double d, const std::string &what) {
+    if (std::fabs(d) > static_cast<double>(std::numeric_limits<float>::max())) {
+        fail(what + ": " + std::to_string(d) + " out of float range");
+    }
+    return static_cast<float>(d);
+}
+
+int64_t integer(const json &obj, const std::string &key, const std::string &where, int64_t lo,
+                int64_t hi) {
+    const json &v = member(obj, key, where);
+    const std::string w = where + "." + key;
+    if (!v.is_number_integer()) {
+        fail(w + ": " + v.dump() + " is not an integer");
+    }
+    int64_t i = v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX)
+                    ? INT64_MAX
+                    : v.get<int64_t>();
+    if (i < lo || i > hi) {
+        fail(w + ": " + v.dump() + " out of range [" + std::to_string(lo) + ", " +
+             std::to_string(hi) + "]");
+    }
+    return i;
+}
+
+fw_qcoef qcoef(const json &fx, const std::string &key, const std::string &where) {
+    const json &c = member(fx, key, where);
+    const std::string w = where + "." + key;
+    fw_qcoef q;
+    q.mul = static_cast<int32_t>(integer(c, "mul", w, -INT32_MAX, INT32_MAX));
+    q.shift = static_cast<uint8_t>(integer(c, "shift", w, 0, 62));
+    return q;
+}
+
+fw_gains_f32 gains_f32(const json &rt, const std::string &w) {
+    fw_gains_f32 g;
+    g.dt_s = to_float(scalar(rt, "dt", w), w + ".dt");
+    g.ad = to_float(scalar(rt, "Ad", w), w + ".Ad");
+    g.bd = to_float(scalar(rt, "Bd", w), w + ".Bd");
+    g.kalman_k = to_float(scalar(rt, "kalman_K", w), w + ".kalman_K");
+    g.lqr_k = to_float(scalar(rt, "lqr_K", w), w + ".lqr_K");
+    g.ff_r = to_float(scalar(rt, "ff_r", w), w + ".ff_r");
+    g.ff_rprev = to_float(scalar(rt, "ff_rprev", w), w + ".ff_rprev");
+    g.u_max = to_float(scalar(rt, "u_max", w), w + ".u_max");
+    g.r_max = to_float(scalar(rt, "r_max", w), w + ".r_max");
+    g.enc_vel = to_float(scalar(rt, "enc_vel", w), w + ".enc_vel");
+    if (!(g.dt_s > 0.0f)) {
+        fail(w + ".dt: " + std::to_string(g.dt_s) + " must be > 0");
+    }
+    if (!(g.u_max > 0.0f)) {
+        fail(w + ".u_max: " + std::to_string(g.u_max) + " must be > 0");
+    }
+    return g;
+}
+
+fw_gains_q gains_q(const json &rt, const std::string &where) {
+    const json &fx = member(rt, "fixed", where);
+    const std::string w = where + ".fixed";
+    fw_gains_q g;
+    g.vel_frac = static_cast<uint8_t>(integer(fx, "vel_frac", w, 0, 31));
+    g.volt_frac = static_cast<uint8_t>(integer(fx, "volt_frac", w, 0, 31));
+    g.u_max = static_cast<int32_t>(integer(fx, "u_max", w, 1, INT32_MAX));
+    g.r_max = static_cast<int32_t>(integer(fx, "r_max", w, 1, INT32_MAX));
+    g.ad = qcoef(fx, "ad", w);
+    g.bd = qcoef(fx, "bd", w);
+    g.kalman_k = qcoef(fx, "kalman_k", w);
+    g.lqr_k = qcoef(fx, "lqr_k", w);
+    g.ff_r = qcoef(fx, "ff_r", w);
+    g.ff_rprev = qcoef(fx, "ff_rprev", w);
+    g.enc_vel = qcoef(fx, "enc_vel", w);
+    return g;
+}
+
+// Engineering units -> raw, round half away from zero, saturated to int32.
+int32_t to_raw(double v, unsigned frac) {
+    double s = std::round(std::ldexp(v, static_cast<int>(frac)));
+    if (s >= 2147483647.0) {
+        return INT32_MAX;
+    }
+    if (s <= -2147483648.0) {
+        return INT32_MIN;
+    }
+    return static_cast<int32_t>(s);
+}
+
+// Strict field: the whole text is one finite decimal number.
+double field(const std::string &s, const char *name, long line) {
+    const std::string where = "stdin:" + std::to_string(line) + ": " + name;
+    if (s.empty()) {
+        fail(where + ": empty field");
+    }
+    if (s.find_first_of(" \t\v\f") != std::string::npos) {
+        fail(where + ": '" + s + "' contains whitespace");
+    }
+    errno = 0;
+    char *end = nullptr;
+    double d = std::strtod(s.c_str(), &end);
+    if (end != s.c_str() + s.size() || s.find_first_of("xXpP") != std::string::npos) {
+        fail(where + ": '" + s + "' is not a decimal number");
+    }
+    if (!std::isfinite(d)) {
+        fail(where + ": '" + s + "' is not finite (allowed: any finite number)");
+    }
+    return d;
+}
+
+int run(int argc, char **argv) {
+    std::string gains_path, impl, rate;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a == "--help" || a == "-h") {
+            std::fputs(k_usage, stdout);
+            return 0;
+        }
+        std::string *dst = a == "--gains"  ? &gains_path
+                           : a == "--impl" ? &impl
+                           : a == "--rate" ? &rate
+                                           : nullptr;
+        if (!dst) {
+            fail(a + ": unknown argument\n" + k_usage);
+        }
+        if (i + 1 >= argc) {
+            fail(a + ": missing value");
+        }
+        if (!dst->empty()) {
+            fail(a + ": given twice");
+        }
+        *dst = argv[++i];
+        if (dst->empty()) {
+            fail(a + ": empty value");
+        }
+    }
+    if (gains_path.empty()) {
+        fail(std::string("--gains: required\n") + k_usage);
+    }
+    if (impl != "float" && impl != "fixed") {
+        fail("--impl: '" + impl + "' (allowed: float, fixed)");
+    }
+
+    std::ifstream in(gains_path, std::ios::binary);
+    if (!in) {
+        fail("--gains: cannot open '" + gains_path + "'");
+    }
+    std::stringstream buf;
+    buf << in.rdbuf();
+    const std::string text = buf.str();
+    json doc;
+    try {
+        doc = json::parse(text);
+    } catch (const json::parse_error &e) {
+        long line = 1;
+        for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+            line += text[i] == '\n';
+        }
+        fail(gains_path + ":" + std::to_string(line) + ": bad JSON (" + e.what() + ")");
+    }
+    const json *rt = &doc;
+    std::string where = gains_path;
+    if (!rate.empty()) {
+        const json &rates = member(doc, "rates", gains_path);
+        auto it = rates.is_object() ? rates.find(rate) : rates.end();
+        if (it == rates.end()) {
+            std::string have;
+            if (rates.is_object()) {
+                for (auto r = rates.begin(); r != rates.end(); ++r) {
+                    have += (have.empty() ? "" : ", ") + r.key();
+                }
+            }
+            fail("--rate: '" + rate + "' not in " + gains_path + " (allowed: " + have + ")");
+        }
+        rt = &*it;
+        where += ".rates." + rate;
+    }
+
+    const bool fixed = impl == "fixed";
+    fw_gains_f32 gf{};
+    fw_gains_q gq{};
+    if (fixed) {
+        gq = gains_q(*rt, where);
+    } else {
+        gf = gains_f32(*rt, where);
+    }
+    fw_loop_f32 lf;
+    fw_loop_q lq;
+    fw_loop_f32_reset(&lf, 0.0f);
+    fw_loop_q_reset(&lq, 0);
+
+    std::string line;
+    long n = 0;
+    if (!std::getline(std::cin, line)) {
+        fail("stdin:1: missing header (expected 'r,y')");
+    }
+    ++n;
+    if (!line.empty() && line.back() == '\r') {
+        line.pop_back();
+    }
+    if (line != "r,y") {
+        fail("stdin:1: header '" + line + "' (expected 'r,y')");
+    }
+    std::string out = "u,xhat\n";
+    char row[64];
+    while (std::getline(std::cin, line)) {
+        ++n;
+        if (!line.empty() && line.back() == '\r') {
+            line.pop_back();
+        }
+        size_t c = line.find(',');
+        if (c == std::string::npos || line.find(',', c + 1) != std::string::npos) {
+            size_t cols = 1;
+            for (char ch : line) {
+                cols += ch == ',';
+            }
+            fail("stdin:" + std::to_string(n) + ": " + std::to_string(cols) +
+                 " columns (expected 2: r,y)");
+        }
+        const double r = field(line.substr(0, c), "r", n);
+        const double y = field(line.substr(c + 1), "y", n);
+        double u, xhat;
+        if (fixed) {
+            int32_t uq = fw_loop_q_step(&lq, &gq, to_raw(r, gq.vel_frac), to_raw(y, gq.vel_frac));
+            u = std::ldexp(static_cast<double>(uq), -static_cast<int>(gq.volt_frac));
+            xhat = std::ldexp(static_cast<double>(lq.xhat), -static_cast<int>(gq.vel_frac));
+        } else {
+            if (std::fabs(r) > 3.0e38 || std::fabs(y) > 3.0e38) {
+                fail("stdin:" + std::to_string(n) + ": value out of float range (|v| <= 3e38)");
+            }
+            u = static_cast<double>(
+                fw_loop_f32_step(&lf, &gf, static_cast<float>(r), static_cast<float>(y)));
+            xhat = static_cast<double>(lf.xhat);
+        }
+        std::snprintf(row, sizeof row, "%.9g,%.9g\n", u, xhat);
+        out += row;
+    }
+    if (std::cin.bad()) {
+        fail("stdin: read error");
+    }
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    return std::fflush(stdout) == 0 ? 0 : 1;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+    try {
+        return run(argc, argv);
+    } catch (const Fail &f) {
+        std::fprintf(stderr, "flywheel-replay: %s\n", f.msg.c_str());
+        return 2;
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "flywheel-replay: %s\n", e.what());
+        return 2;
+    }
+}
