@@ -12,6 +12,7 @@ on stderr naming the file, line and column, exit status 2. See docs/sysid.md.
 """
 
 import argparse
+import signal
 import json
 import os
 import sys
@@ -126,6 +127,7 @@ def cmd_merge(a):
 
 
 def main(argv=None):
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `sysid.py ... | head` ends quietly
     p = Parser(prog="sysid", description=__doc__.split("\n")[1])
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=Parser)
     f = sub.add_parser("fit", help="fit kS, kV, kA")
