@@ -531,11 +531,14 @@ def predict_only(ad, bd, ks, voltage, v0):
     x = np.empty(len(voltage))
     x[0] = v0
     for k in range(len(voltage) - 1):
-        xk = x[k]
-        sgn = np.sign(xk) if xk != 0 else (np.sign(voltage[k]) if abs(voltage[k]) > ks else 0.0)
-        nxt = ad * xk + bd * (voltage[k] - ks * sgn)
-        if xk != 0 and np.sign(nxt) != np.sign(xk) and abs(voltage[k]) <= ks:
-            nxt = 0.0
+        xk, vk = x[k], voltage[k]
+        if xk == 0 and abs(vk) <= ks:
+            x[k + 1] = 0.0  # stuck: the voltage cannot break it free
+            continue
+        sgn = np.sign(xk) if xk != 0 else np.sign(vk)
+        nxt = ad * xk + bd * (vk - ks * sgn)
+        if xk != 0 and np.sign(nxt) != np.sign(xk) and abs(vk) <= ks:
+            nxt = 0.0  # friction stops the wheel; it does not push it backwards
         x[k + 1] = nxt
     return x
 
