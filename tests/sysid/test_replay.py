@@ -85,8 +85,8 @@ def test_static_friction_holds_the_wheel():
     u = np.concatenate([np.full(50, 2.0), np.full(200, 0.05)])
     x = sysidlib.predict_only(0.9, 5.0, 0.1, u, 0.0)
     assert x[50] > 90  # 2 V: x -> 0.9 x + 5 (2 - 0.1), steady 95 rad/s
-    zero = np.nonzero(x == 0.0)[0]
-    assert zero.size and zero[0] > 50
+    zero = 50 + np.nonzero(x[50:] == 0.0)[0]
+    assert zero.size and zero[0] < len(x) - 20
     assert np.all(x[zero[0]:] == 0.0)
     assert np.all(x >= 0)
 
