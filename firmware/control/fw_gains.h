@@ -28,6 +28,10 @@ typedef struct fw_gains_f32 {
     float u_max;    /* input clamp, V */
     float r_max;    /* largest accepted |reference|: free speed at u_max, rad/s */
     float enc_vel;  /* rad/s per encoder count per control period: 2*pi/(cpr*dt) */
+    /* Added for precision: ad - 1, rounded to float from the double value (near 1 the
+     * float ad keeps only 2^-24 of it: at 1 kHz on a heavy wheel that model error alone
+     * costs ~1e-2 rad/s against WPILib). 0 = not given: the step then uses ad - 1. */
+    float ad_m1;
 } fw_gains_f32;
 
 /*

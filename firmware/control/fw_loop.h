@@ -23,13 +23,20 @@ typedef struct fw_loop_f32 {
     float xhat;   /* state estimate after the last predict, rad/s */
     float r_prev; /* reference of the last step (feedforward memory), rad/s */
     float u;      /* clamped input applied by the last step, V */
+    /* Added: low part of the estimate (xhat + xhat_lo, |xhat_lo| <= ulp(xhat)/2). Kalman
+     * corrections far below one float ulp of xhat (gain ~1e-3) must accumulate. */
+    float xhat_lo;
 } fw_loop_f32;
 
-/* As LinearSystemLoop.reset(x0): xhat = x0, r_prev = x0, u = 0. */
+/* As LinearSystemLoop.reset(x0): xhat = x0, r_prev = x0, u = 0 (xhat_lo = 0). */
 void fw_loop_f32_reset(fw_loop_f32 *loop, float x0);
 
 /* One control step with reference r and measurement y (rad/s). Returns the clamped u (V). */
 float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float y);
+
+/* Added: estimator only, motor not driven: correct with y, predict with u = 0, then
+ * r_prev = xhat and u = 0 (the feedforward restarts from the estimate, as after reset). */
+void fw_loop_f32_observe(fw_loop_f32 *loop, const fw_gains_f32 *g, float y);
 
 /* ---- fixed point (formats in fw_gains_q) ---- */
 
@@ -41,6 +48,8 @@ typedef struct fw_loop_q {
 
 void fw_loop_q_reset(fw_loop_q *loop, int32_t x0);
 int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t y);
+/* Added: as fw_loop_f32_observe. */
+void fw_loop_q_observe(fw_loop_q *loop, const fw_gains_q *g, int32_t y);
 
 /* ---- battery compensation: duty = V / V_battery, Q15 as hal_motor_set_duty() takes ---- */
 

@@ -7,13 +7,46 @@
  *   predict:  xhat = Ad xc + Bd u;  r_prev = r
  * The feedforward memory r_prev advances to r even when u saturates, as WPILib's
  * LinearPlantInversionFeedforward.calculate(nextR) does.
+ *
+ * Precision. Plain float loses against WPILib's double in two places, both worst at a
+ * high rate on a heavy wheel (Ad ~ 0.9997, Kalman gain ~1e-3):
+ *  - a correction K (y - xhat) below half an ulp of xhat (3e-5 rad/s at 500 rad/s) is
+ *    rounded away, so the estimate sticks; the estimate is therefore kept as an unevaluated
+ *    sum xhat + xhat_lo (double-float) and updated with error-free TwoSum additions;
+ *  - Ad rounded to float is a model error of 3e-8 * xhat per step that the slow filter
+ *    integrates; the step uses ad_m1 = Ad - 1 instead, in the forms
+ *      xhat' = xc + (ad_m1 xc + bd u)            (small increment added exactly)
+ *      uff   = ff_r (r - r_prev) - ad_m1 ff_r r_prev   (= (r - Ad r_prev) / Bd, no
+ *              cancellation between two large products).
+ * Measured against WPILib: tests/control, docs/control.md.
  */
 #include "fw_loop.h"
 
 void fw_loop_f32_reset(fw_loop_f32 *loop, float x0) {
     loop->xhat = x0;
+    loop->xhat_lo = 0.0f;
     loop->r_prev = x0;
     loop->u = 0.0f;
+}
+
+/* s + e = a + b exactly, s = fl(a + b) (Knuth's TwoSum: no precondition on |a|, |b|).
+ * Needs IEEE single rounding of every operation: no -ffast-math, no excess precision. */
+static void fw_two_sum(float a, float b, float *s, float *e) {
+    const float t = a + b;
+    const float bv = t - a;
+    *e = (a - (t - bv)) + (b - bv);
+    *s = t;
+}
+
+/* hi + lo := (hi + lo) + d, renormalized so that |lo| <= ulp(hi) / 2. */
+static void fw_df_add(float *hi, float *lo, float d) {
+    float s, e;
+    fw_two_sum(*hi, d, &s, &e);
+    fw_two_sum(s, e + *lo, hi, lo);
+}
+
+static float fw_ad_m1(const fw_gains_f32 *g) {
+    return g->ad_m1 != 0.0f ? g->ad_m1 : g->ad - 1.0f;
 }
 
 /* NaN fails both comparisons; it must not reach the motor. */
@@ -31,11 +64,25 @@ static float fw_clamp_u(float u, float u_max) {
 }
 
 float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float y) {
-    const float xc = loop->xhat + g->kalman_k * (y - loop->xhat);
-    const float uff = g->ff_r * r - g->ff_rprev * loop->r_prev;
-    const float u = fw_clamp_u(g->lqr_k * (r - xc) + uff, g->u_max);
-    loop->xhat = g->ad * xc + g->bd * u;
+    const float am1 = fw_ad_m1(g);
+    float xh = loop->xhat, xl = loop->xhat_lo;
+    fw_df_add(&xh, &xl, g->kalman_k * ((y - xh) - xl)); /* correct */
+    const float uff = g->ff_r * (r - loop->r_prev) - (am1 * g->ff_r) * loop->r_prev;
+    const float u = fw_clamp_u(g->lqr_k * ((r - xh) - xl) + uff, g->u_max);
+    fw_df_add(&xh, &xl, am1 * xh + g->bd * u); /* predict */
+    loop->xhat = xh;
+    loop->xhat_lo = xl;
     loop->r_prev = r;
     loop->u = u;
     return u;
+}
+
+void fw_loop_f32_observe(fw_loop_f32 *loop, const fw_gains_f32 *g, float y) {
+    float xh = loop->xhat, xl = loop->xhat_lo;
+    fw_df_add(&xh, &xl, g->kalman_k * ((y - xh) - xl));
+    fw_df_add(&xh, &xl, fw_ad_m1(g) * xh);
+    loop->xhat = xh;
+    loop->xhat_lo = xl;
+    loop->r_prev = xh;
+    loop->u = 0.0f;
 }

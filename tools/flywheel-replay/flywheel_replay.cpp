@@ -120,6 +120,8 @@ fw_gains_f32 gains_f32(const json &rt, const std::string &w) {
     g.u_max = to_float(scalar(rt, "u_max", w), w + ".u_max");
     g.r_max = to_float(scalar(rt, "r_max", w), w + ".r_max");
     g.enc_vel = to_float(scalar(rt, "enc_vel", w), w + ".enc_vel");
+    // As gaingen's header should: Ad - 1 rounded once, from the double.
+    g.ad_m1 = static_cast<float>(scalar(rt, "Ad", w) - 1.0);
     if (!(g.dt_s > 0.0f)) {
         fail(w + ".dt: " + std::to_string(g.dt_s) + " must be > 0");
     }
@@ -302,7 +304,7 @@ int run(int argc, char **argv) {
             }
             u = static_cast<double>(
                 fw_loop_f32_step(&lf, &gf, static_cast<float>(r), static_cast<float>(y)));
-            xhat = static_cast<double>(lf.xhat);
+            xhat = static_cast<double>(lf.xhat) + static_cast<double>(lf.xhat_lo);
         }
         std::snprintf(row, sizeof row, "%.9g,%.9g\n", u, xhat);
         out += row;
