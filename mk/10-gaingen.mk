@@ -1,0 +1,38 @@
+# Gain generator (tools/gaingen) and the generated gains (make gains).
+#   $(GAINS_H)    build/gen/fw_gains.h     C header for the firmware
+#   $(GAINS_JSON) build/gen/flywheel.json  the same gains for host tools and tests
+GAINGEN := $(HOST_BIN)/gaingen
+GAINS_CONF := firmware/config/flywheel.conf
+GAINS_H := $(GEN)/fw_gains.h
+GAINS_JSON := $(GEN)/flywheel.json
+
+HOST_BINS += $(GAINGEN)
+
+GAINGEN_OBJ := $(BUILD)/host/obj/gaingen
+GG_MATH_O := $(GAINGEN_OBJ)/gg_math.o
+
+# Eigen's matrix functions are slow to compile: keep the math in its own object.
+$(GG_MATH_O): tools/gaingen/gg_math.cpp tools/gaingen/gg_math.hpp
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) -c -o $@ $<
+
+$(GAINGEN_OBJ)/gaingen.o: tools/gaingen/gaingen.cpp tools/gaingen/gg_math.hpp tools/gaingen/motors.def
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) -c -o $@ $<
+
+$(HOST_BIN)/gaingen: $(GAINGEN_OBJ)/gaingen.o $(GG_MATH_O)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) -o $@ $^
+
+$(GAINS_H): $(GAINGEN) $(GAINS_CONF)
+	@mkdir -p $(@D)
+	$(GAINGEN) --config $(GAINS_CONF) --header $@
+
+# gaingen prints nothing on error; the temp file keeps a failed run from leaving a stub.
+$(GAINS_JSON): $(GAINGEN) $(GAINS_CONF)
+	@mkdir -p $(@D)
+	$(GAINGEN) --config $(GAINS_CONF) --json > $@.tmp
+	@mv $@.tmp $@
+
+.PHONY: gains
+gains: $(GAINS_H) $(GAINS_JSON)
