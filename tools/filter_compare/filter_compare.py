@@ -246,23 +246,35 @@ def plot(out, t, true, y, curves, report, i_dip, src):
     n = len(curves)
     cols = 2
     rows = (n + 1) // 2
-    fig, axes = plt.subplots(rows, cols, figsize=(13, 3.6 * rows), squeeze=False)
+    fig = plt.figure(figsize=(13, 3.3 * rows + 3.6))
+    gs = fig.add_gridspec(rows + 1, cols)
+    top = np.max(np.abs(true))
+    colors = ["tab:red", "tab:purple", "tab:green", "tab:orange", "tab:brown", "tab:pink"]
     for i, ((name, est), rep) in enumerate(zip(curves, report)):
-        ax = axes[i // cols][i % cols]
+        ax = fig.add_subplot(gs[i // cols, i % cols])
         ax.plot(t, y, color="0.75", lw=0.7, label="measured")
         ax.plot(t, true, color="k", lw=1.0, label="true speed")
-        ax.plot(t, est, color="tab:red", lw=1.2, label=name)
+        ax.plot(t, est, color=colors[i % len(colors)], lw=1.2, label=name)
         ax.axvline(t[i_dip], color="tab:blue", lw=0.5, ls=":")
         lag = rep["lag_s"]
         lag_txt = f"{lag * 1000:.0f} ms" if lag is not None else "never (half depth not reached)"
         ax.set_title(f"{name}: lag to first dip {lag_txt}", fontsize=9)
         ax.set_xlabel("t (s)")
         ax.set_ylabel("rad/s")
-        top = np.max(np.abs(true))
-        ax.set_ylim(min(0.0, np.min(true)) - 0.05 * top, 1.1 * top)
+        ax.set_ylim(0.85 * top, 1.08 * top)
         ax.legend(loc="lower right", fontsize=7)
-    for j in range(n, rows * cols):
-        axes[j // cols][j % cols].axis("off")
+    # all filters around the first ball
+    ax = fig.add_subplot(gs[rows, :])
+    win = (t >= t[i_dip] - 0.05) & (t <= t[i_dip] + 0.25)
+    ax.plot(t[win], y[win], color="0.7", lw=0.8, marker=".", ms=3, label="measured")
+    ax.plot(t[win], true[win], color="k", lw=1.4, label="true speed")
+    for i, (name, est) in enumerate(curves):
+        ax.plot(t[win], est[win], color=colors[i % len(colors)], lw=1.2, label=name)
+    ax.axvline(t[i_dip], color="tab:blue", lw=0.5, ls=":")
+    ax.set_title("first ball, all filters", fontsize=9)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("rad/s")
+    ax.legend(loc="lower right", fontsize=7, ncol=2)
     fig.suptitle(f"Filter comparison on a ball shooter log ({os.path.basename(src)})")
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
