@@ -1,0 +1,264 @@
+/*
+ * stm32_can.c - bxCAN1 at 1 Mbit/s, 29-bit IDs only (RM0090 section 32).
+ *
+ *  - filters: one 32-bit mask bank per hal_can_filter, all into FIFO 0, IDE must be 1 and
+ *    RTR 0 (32.7.4, figure 342), so standard and remote frames never reach the application;
+ *  - RX: FIFO 0 message-pending interrupt, one frame per interrupt (the request stays
+ *    asserted while FMP0 != 0, so a burst re-enters), handed to fw_isr_can_rx();
+ *  - TX: 3 mailboxes served in request order (TXFP) behind a bounded software queue that
+ *    the mailbox-empty interrupt drains; a full queue drops and counts;
+ *  - bus-off: ABOM lets the controller recover by itself after 128 x 11 recessive bits
+ *    (32.6.6); entries are counted from the status-change interrupt; hal_can_send returns
+ *    HAL_EIO while it lasts.
+ */
+#include <stddef.h>
+
+#include "hal_can.h"
+#include "hal_critical.h"
+#include "stm32_port.h"
+
+#define CAN_INAK_POLLS 200000u
+
+typedef struct can_txq {
+    hal_can_frame slot[STM32_CAN_TXQ_LEN];
+    uint32_t head; /* next to load into a mailbox */
+    uint32_t count;
+} can_txq;
+
+static can_txq txq;
+static bool started;
+static bool in_bus_off;
+static uint32_t bus_off_count;
+static uint32_t tx_dropped;
+static stm32_can_stats stats;
+
+bool stm32_can_bit_timing(uint32_t pclk1_hz, uint32_t bitrate, uint32_t *btr) {
+    if (bitrate == 0u) {
+        return false;
+    }
+    /* Most time quanta first (finest sample-point placement); 1 + TS1 + TS2 = tq. */
+    for (uint32_t tq = 25; tq >= 8u; tq--) {
+        uint32_t per_bit = bitrate * tq;
+        if (per_bit / tq != bitrate || pclk1_hz % per_bit != 0u) {
+            continue;
+        }
+        uint32_t brp = pclk1_hz / per_bit;
+        uint32_t sample = (tq * 7u + 4u) / 8u; /* quanta up to the sample point, ~87.5 % */
+        uint32_t ts1 = sample - 1u;
+        uint32_t ts2 = tq - sample;
+        if (brp < 1u || brp > 1024u || ts1 < 1u || ts1 > 16u || ts2 < 1u || ts2 > 8u) {
+            continue;
+        }
+        *btr = (brp - 1u) | ((ts1 - 1u) << 16) | ((ts2 - 1u) << 20); /* SJW = 1 tq */
+        return true;
+    }
+    return false;
+}
+
+static void can_pins(void) {
+    /* PB8 = CAN1_RX, PB9 = CAN1_TX, alternate function 9 (datasheet table 9). */
+    stm32_hw.rcc->AHB1ENR |= RCC_AHB1ENR_GPIOB;
+    stm32_gpio *b = stm32_hw.gpiob;
+    b->AFR[1] = (b->AFR[1] & ~0xFFu) | 0x99u;
+    b->PUPDR = (b->PUPDR & ~(3u << 16)) | (1u << 16); /* pull-up on RX: recessive when idle */
+    b->MODER = (b->MODER & ~(0xFu << 16)) | (GPIO_MODE_AF << 16) | (GPIO_MODE_AF << 18);
+}
+
+hal_status hal_can_start(const hal_can_filter *filters, unsigned n) {
+    if (filters == NULL || n < 1u || n > 8u) {
+        return HAL_EINVAL;
+    }
+    for (unsigned i = 0; i < n; i++) {
+        if (filters[i].id > HAL_CAN_EXT_ID_MASK || filters[i].mask > HAL_CAN_EXT_ID_MASK) {
+            return HAL_EINVAL;
+        }
+    }
+    uint32_t btr;
+    if (!stm32_can_bit_timing(stm32_clock.pclk1_hz, STM32_CAN_BITRATE, &btr)) {
+        return HAL_ENODEV;
+    }
+    stm32_hw.rcc->APB1ENR |= RCC_APB1ENR_CAN1;
+    can_pins();
+
+    stm32_can *can = stm32_hw.can1;
+    /* Leave sleep, request initialisation (32.4.1). */
+    can->MCR = (can->MCR & ~CAN_MCR_SLEEP) | CAN_MCR_INRQ;
+    if (!stm32_wait_bits(&can->MSR, CAN_MSR_INAK | CAN_MSR_SLAK, CAN_MSR_INAK, CAN_INAK_POLLS)) {
+        return HAL_ENODEV;
+    }
+    can->MCR = CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_DBF;
+    can->BTR = btr;
+
+    /* Filters (32.7.4): banks 0..13 belong to CAN1 (CAN2SB = 14). */
+    can->FMR = CAN_FMR_FINIT | (14u << CAN_FMR_CAN2SB_SHIFT);
+    can->FA1R &= ~0x3FFFu;
+    for (unsigned i = 0; i < n; i++) {
+        uint32_t bit = 1u << i;
+        uint32_t mask = filters[i].mask;
+        can->FM1R &= ~bit;  /* identifier mask mode */
+        can->FS1R |= bit;   /* one 32-bit filter */
+        can->FFA1R &= ~bit; /* FIFO 0 */
+        can->FILTER[i].FR1 = ((filters[i].id & mask) << CAN_ID_EXT_SHIFT) | CAN_ID_IDE;
+        can->FILTER[i].FR2 = (mask << CAN_ID_EXT_SHIFT) | CAN_ID_IDE | CAN_ID_RTR;
+        can->FA1R |= bit;
+    }
+    can->FMR = 14u << CAN_FMR_CAN2SB_SHIFT;
+
+    txq.head = 0;
+    txq.count = 0;
+    in_bus_off = false;
+    can->IER = CAN_IER_FMPIE0 | CAN_IER_TMEIE | CAN_IER_BOFIE | CAN_IER_ERRIE;
+    stm32_nvic_enable(STM32_IRQ_CAN1_RX0, STM32_PRIO_CAN_RX);
+    stm32_nvic_enable(STM32_IRQ_CAN1_SCE, STM32_PRIO_CAN_SCE);
+    stm32_nvic_enable(STM32_IRQ_CAN1_TX, STM32_PRIO_CAN_TX);
+
+    /* Normal mode: the controller joins after 11 recessive bits (32.4.2). */
+    can->MCR &= ~CAN_MCR_INRQ;
+    if (!stm32_wait_bits(&can->MSR, CAN_MSR_INAK, 0u, CAN_INAK_POLLS)) {
+        return HAL_ENODEV;
+    }
+    started = true;
+    return HAL_OK;
+}
+
+/* Index of an empty mailbox, or -1. */
+static int free_mailbox(const stm32_can *can) {
+    uint32_t tme = (can->TSR >> CAN_TSR_TME_SHIFT) & 7u;
+    for (int m = 0; m < 3; m++) {
+        if ((tme & (1u << m)) != 0u) {
+            return m;
+        }
+    }
+    return -1;
+}
+
+static void load_mailbox(stm32_can *can, int m, const hal_can_frame *f) {
+    stm32_can_txmb *mb = &can->TX[m];
+    mb->TDTR = f->dlc;
+    mb->TDLR = (uint32_t)f->data[0] | ((uint32_t)f->data[1] << 8) | ((uint32_t)f->data[2] << 16) |
+               ((uint32_t)f->data[3] << 24);
+    mb->TDHR = (uint32_t)f->data[4] | ((uint32_t)f->data[5] << 8) | ((uint32_t)f->data[6] << 16) |
+               ((uint32_t)f->data[7] << 24);
+    mb->TIR = (f->id << CAN_ID_EXT_SHIFT) | CAN_ID_IDE | CAN_ID_TXRQ;
+}
+
+/* Note bus-off edges; true while bus-off. Call with interrupts masked. */
+static bool track_bus_off(const stm32_can *can) {
+    bool off = (can->ESR & CAN_ESR_BOFF) != 0u;
+    if (off && !in_bus_off) {
+        bus_off_count++;
+    }
+    in_bus_off = off;
+    return off;
+}
+
+hal_status hal_can_send(const hal_can_frame *frame) {
+    if (frame == NULL || frame->dlc > 8u || frame->id > HAL_CAN_EXT_ID_MASK) {
+        return HAL_EINVAL;
+    }
+    if (!started) {
+        return HAL_ENODEV;
+    }
+    stm32_can *can = stm32_hw.can1;
+    hal_status st = HAL_OK;
+    hal_irq_state s = hal_critical_enter();
+    if (track_bus_off(can)) {
+        st = HAL_EIO;
+    } else {
+        int m = txq.count == 0u ? free_mailbox(can) : -1;
+        if (m >= 0) {
+            load_mailbox(can, m, frame);
+        } else if (txq.count >= STM32_CAN_TXQ_LEN) {
+            tx_dropped++;
+            st = HAL_EBUSY;
+        } else {
+            uint32_t tail = (txq.head + txq.count) % STM32_CAN_TXQ_LEN;
+            txq.slot[tail] = *frame;
+            hal_can_frame *q = &txq.slot[tail];
+            for (unsigned i = q->dlc; i < 8u; i++) {
+                q->data[i] = 0; /* bytes past dlc are not sent, keep them defined */
+            }
+            txq.count++;
+        }
+    }
+    hal_critical_exit(s);
+    return st;
+}
+
+void hal_can_get_counters(hal_can_counters *out) {
+    stm32_can *can = stm32_hw.can1;
+    hal_irq_state s = hal_critical_enter();
+    uint32_t esr = started ? can->ESR : 0u;
+    if (started) {
+        (void)track_bus_off(can);
+    }
+    out->tx_error = (esr >> CAN_ESR_TEC_SHIFT) & 0xFFu;
+    out->rx_error = (esr >> CAN_ESR_REC_SHIFT) & 0xFFu;
+    out->bus_off = bus_off_count;
+    out->tx_dropped = tx_dropped;
+    hal_critical_exit(s);
+}
+
+void stm32_can_get_stats(stm32_can_stats *out) {
+    hal_irq_state s = hal_critical_enter();
+    *out = stats;
+    hal_critical_exit(s);
+}
+
+void stm32_isr_can1_tx(void) {
+    stm32_can *can = stm32_hw.can1;
+    /* Acknowledge completed requests (rc_w1; also clears TXOK/ALST/TERR). */
+    can->TSR = CAN_TSR_RQCP0 | CAN_TSR_RQCP1 | CAN_TSR_RQCP2;
+    hal_irq_state s = hal_critical_enter();
+    (void)track_bus_off(can);
+    while (txq.count > 0u) {
+        int m = free_mailbox(can);
+        if (m < 0) {
+            break;
+        }
+        load_mailbox(can, m, &txq.slot[txq.head]);
+        txq.head = (txq.head + 1u) % STM32_CAN_TXQ_LEN;
+        txq.count--;
+    }
+    hal_critical_exit(s);
+}
+
+void stm32_isr_can1_rx0(void) {
+    stm32_can *can = stm32_hw.can1;
+    uint32_t rfr = can->RF0R;
+    if ((rfr & CAN_RFR_FOVR) != 0u) {
+        stats.rx_hw_overruns++;
+    }
+    if ((rfr & CAN_RFR_FMP_MASK) == 0u) {
+        can->RF0R = CAN_RFR_FOVR | CAN_RFR_FULL;
+        return;
+    }
+    const stm32_can_rxmb *mb = &can->RX[0];
+    uint32_t rir = mb->RIR;
+    if ((rir & CAN_ID_IDE) != 0u && (rir & CAN_ID_RTR) == 0u) {
+        hal_can_frame f;
+        uint32_t dlc = mb->RDTR & 0xFu;
+        uint32_t lo = mb->RDLR;
+        uint32_t hi = mb->RDHR;
+        f.id = rir >> CAN_ID_EXT_SHIFT;
+        f.dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 still means 8 bytes */
+        for (unsigned i = 0; i < 4u; i++) {
+            f.data[i] = i < f.dlc ? (uint8_t)(lo >> (8u * i)) : 0u;
+            f.data[i + 4u] = i + 4u < f.dlc ? (uint8_t)(hi >> (8u * i)) : 0u;
+        }
+        stats.rx_frames++;
+        fw_isr_can_rx(&f);
+    } else {
+        stats.rx_ignored++;
+    }
+    /* Release the mailbox; FULL/FOVR are rc_w1, clear them with it. */
+    can->RF0R = CAN_RFR_RFOM | CAN_RFR_FOVR | CAN_RFR_FULL;
+}
+
+void stm32_isr_can1_sce(void) {
+    stm32_can *can = stm32_hw.can1;
+    hal_irq_state s = hal_critical_enter();
+    (void)track_bus_off(can);
+    hal_critical_exit(s);
+    can->MSR = CAN_MSR_ERRI; /* rc_w1 */
+}

@@ -1,0 +1,22 @@
+/*
+ * stm32_periph.c - where the peripherals are (RM0090 section 2.3, table 1 memory map;
+ * the same addresses on F205). Host tests link a table of fake blocks instead.
+ */
+#include "stm32_regs.h"
+
+const stm32_periph stm32_hw = {
+    .rcc = (stm32_rcc *)0x40023800u,
+    .flash = (stm32_flash *)0x40023C00u,
+    .gpioa = (stm32_gpio *)0x40020000u,
+    .gpiob = (stm32_gpio *)0x40020400u,
+    .gpioc = (stm32_gpio *)0x40020800u,
+    .tim1 = (stm32_tim *)0x40010000u,
+    .tim2 = (stm32_tim *)0x40000000u,
+    .adc1 = (stm32_adc *)0x40012000u,
+    .adc_common = (stm32_adc_common *)0x40012300u,
+    .iwdg = (stm32_iwdg *)0x40003000u,
+    .can1 = (stm32_can *)0x40006400u,
+    .systick = (stm32_systick *)0xE000E010u,
+    .scb = (stm32_scb *)0xE000ED00u,
+    .nvic = (stm32_nvic *)0xE000E100u,
+};
