@@ -113,3 +113,34 @@ def test_fragment_is_read_by_gaingen(sim, gaingen, tmp_path):
     assert j["inputs"]["kv"] == pytest.approx(got["kv"], rel=1e-8)
     assert j["inputs"]["ka"] == pytest.approx(got["ka"], rel=1e-8)
     assert j["A"][0][0] == pytest.approx(-got["kv"] / got["ka"], rel=1e-8)
+
+
+def test_ols_mapping_is_exact_on_the_discrete_model():
+    """kS/kV/kA from (alpha, beta, gamma): exact for data that follow the ZOH solution of
+    V = kS sgn v + kV v + kA a (alpha = e^(-kV T/kA), beta = (1 - alpha)/kV, gamma = -kS beta)."""
+    import math
+
+    import sysidlib
+
+    ks, kv, ka, T = 0.12, 0.0199, 0.00074, 0.01
+    alpha = math.exp(-kv * T / ka)
+    beta = (1 - alpha) / kv
+    gamma = -ks * beta
+    rng = np.random.default_rng(5)
+    prep = sysidlib.Prepared(T)
+    prep.velocity_threshold = 0.0
+    v = 0.0
+    for k in range(400):
+        u = rng.uniform(-12, 12)
+        nxt = alpha * v + beta * u + gamma * np.sign(v)
+        if v != 0:
+            prep.x.append(v)
+            prep.u.append(u)
+            prep.y.append(nxt)
+        v = nxt
+    f = sysidlib.ols(prep)
+    assert f.alpha == pytest.approx(alpha, rel=1e-10)
+    assert f.ks == pytest.approx(ks, rel=1e-8)
+    assert f.kv == pytest.approx(kv, rel=1e-8)
+    assert f.ka == pytest.approx(ka, rel=1e-8)
+    assert f.rms < 1e-9 and f.r2 == pytest.approx(1.0, abs=1e-12)
