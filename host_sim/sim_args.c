@@ -9,10 +9,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifndef SIM_DEFAULT_CPR
-#define SIM_DEFAULT_CPR 4096u
-#endif
-
 typedef enum sim_opt_kind { OPT_UINT, OPT_DOUBLE, OPT_STR, OPT_FLAG } sim_opt_kind;
 
 typedef struct sim_opt {
@@ -134,7 +130,7 @@ static int sim_parse_number(const sim_opt *o, const char *value, double *out) {
     return 0;
 }
 
-static void sim_config_defaults(sim_config *cfg) {
+static void sim_config_defaults(sim_config *cfg, uint32_t default_cpr) {
     memset(cfg, 0, sizeof *cfg);
     cfg->mode = SIM_MODE_REALTIME;
     cfg->ifname = "vcan0";
@@ -142,7 +138,7 @@ static void sim_config_defaults(sim_config *cfg) {
     cfg->rcvbuf = 4194304u;
     cfg->script_wait_ms = 1000u;
     sim_plant_default_params(&cfg->plant);
-    cfg->plant.counts_per_rev = SIM_DEFAULT_CPR;
+    cfg->plant.counts_per_rev = default_cpr;
     cfg->sysid_ramp_v_s = 1.0;
     cfg->sysid_step_v = 7.0;
     cfg->sysid_time_s = 0.0; /* per-test default chosen after parsing */
@@ -272,8 +268,8 @@ static int sim_apply(sim_config *cfg, const sim_opt *o, const char *value) {
     return 0;
 }
 
-int sim_args_parse(sim_config *cfg, int argc, char **argv) {
-    sim_config_defaults(cfg);
+int sim_args_parse(sim_config *cfg, int argc, char **argv, uint32_t default_cpr) {
+    sim_config_defaults(cfg, default_cpr);
     bool mode_given = false;
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];

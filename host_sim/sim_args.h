@@ -44,9 +44,10 @@ typedef struct sim_config {
     int sysid_dirs;           /* bit0 forward, bit1 reverse */
 } sim_config;
 
-/* Parse argv. Returns 0 (run), 1 (--help printed: exit 0) or 2 (error printed to
- * stderr as one line naming the option, the value and the allowed range). */
-int sim_args_parse(sim_config *cfg, int argc, char **argv);
+/* Parse argv; the encoder defaults to default_cpr counts/rev. Returns 0 (run), 1 (--help printed:
+ * exit 0) or 2 (error printed to stderr as one line naming the option, the value and the allowed
+ * range). */
+int sim_args_parse(sim_config *cfg, int argc, char **argv, uint32_t default_cpr);
 
 void sim_args_usage(const char *prog);
 

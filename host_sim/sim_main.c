@@ -3,13 +3,15 @@
  */
 #include <stdio.h>
 
+#include "gen/fw_gains.h"
 #include "sim_args.h"
 #include "sim_run.h"
 #include "sim_sysid.h"
 
 int main(int argc, char **argv) {
     static sim_config cfg;
-    int rc = sim_args_parse(&cfg, argc, argv);
+    /* The simulated encoder has the resolution the gains were made for. */
+    int rc = sim_args_parse(&cfg, argc, argv, FW_GAINS_COUNTS_PER_REV);
     if (rc == 1) {
         return 0;
     }

@@ -1,17 +1,60 @@
-# host_sim: flywheel-sim (firmware + SocketCAN HAL port + simulated plant), make run,
-# its test suite (over vcan, via host_sim/with-vcan) and benches. See docs/host_sim.md.
+# host_sim: flywheel-sim (firmware + SocketCAN HAL port + simulated plant), `make run`,
+# the test suites and benches. See docs/host_sim.md.
+#
+#   build/host/bin/flywheel-sim-{float,fixed}-{50,1000}   one binary per build variant
+#   build/host/bin/flywheel-sim                           = flywheel-sim-float-50 (tutorial's 20 ms)
+#   test-sim-plant   plant, script and argument checks, natively (no CAN needed)
+#   test-sim         closed loop, safety, bad frames, flood, 4 instances, candump: over vcan,
+#                    all in one host_sim/with-vcan session (a VM here)
+#   bench-sim        sim_speed_x_realtime (lockstep), rt_deadline_misses_per_10k (real time)
 SIM_DIR := host_sim
 SIM_OBJ := $(BUILD)/host/obj/sim
-SIM_CFLAGS := $(HOST_CFLAGS) -Ihost_sim -Itools/gaingen
-SIM_PLANT_SRCS := $(SIM_DIR)/sim_plant.c $(SIM_DIR)/sim_args.c $(SIM_DIR)/sim_sysid.c
-SIM_HDRS := $(wildcard $(SIM_DIR)/*.h) tools/gaingen/motors.def
+SIM_TOBJ := $(BUILD)/tests/sim/obj
+SIM_TBIN := $(BUILD)/tests/sim/bin
+SIM_IMPLS := float fixed
+SIM_RATES := 50 1000
+SIM_VARIANTS := $(foreach i,$(SIM_IMPLS),$(foreach r,$(SIM_RATES),$(i)-$(r)))
+# Everything of host_sim except the per-variant main loop.
+SIM_COMMON_SRCS := $(addprefix $(SIM_DIR)/,sim_plant.c sim_args.c sim_sysid.c sim_script.c sim_hal.c sim_os_linux.c)
+SIM_VARIANT_SRCS := $(addprefix $(SIM_DIR)/,sim_run.c sim_main.c)
+SIM_HDRS := $(wildcard $(SIM_DIR)/*.h) tools/gaingen/motors.def $(FW_APP_HDRS) $(GAINS_H) mk/40-sim.mk
+SIM_CPPFLAGS := -I$(SIM_DIR) -Itools/gaingen
 
-HOST_BINS += $(HOST_BIN)/flywheel-sim
+# $(1) = build dir, $(2) = extra flags (sanitizers), $(3) = impl, $(4) = rate
+define sim_variant
+$(1)/$(3)-$(4)/fw/%.o: %.c $(SIM_HDRS)
+	@mkdir -p $$(@D)
+	$(CC) $(CORE_CFLAGS) $(2) $(call fw_app_cppflags,$(4)) -c $$< -o $$@
 
-# Until firmware/app exports its sources, flywheel-sim is the SysId recorder only.
-$(HOST_BIN)/flywheel-sim: $(SIM_DIR)/sim_main.c $(SIM_PLANT_SRCS) $(SIM_DIR)/sim_run_none.c $(SIM_HDRS)
-	@mkdir -p $(@D)
-	$(CC) $(SIM_CFLAGS) $(filter %.c,$^) -lm -o $@
+$(1)/$(3)-$(4)/sim/%.o: $(SIM_DIR)/%.c $(SIM_HDRS)
+	@mkdir -p $$(@D)
+	$(CC) $(HOST_CFLAGS) $(2) $(SIM_CPPFLAGS) $(call fw_app_cppflags,$(4)) -DSIM_IMPL_NAME='"$(3)"' -c $$< -o $$@
 
-.PHONY: sim-sysid
-sim-sysid: $(HOST_BIN)/flywheel-sim
+SIM_OBJS_$(notdir $(1))_$(3)-$(4) := \
+    $(patsubst %.c,$(1)/$(3)-$(4)/fw/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(3))) \
+    $(patsubst $(SIM_DIR)/%.c,$(1)/$(3)-$(4)/sim/%.o,$(SIM_COMMON_SRCS) $(SIM_VARIANT_SRCS))
+endef
+$(foreach v,$(SIM_VARIANTS),$(eval $(call sim_variant,$(SIM_OBJ),,$(firstword $(subst -, ,$(v))),$(lastword $(subst -, ,$(v))))))
+$(foreach v,$(SIM_VARIANTS),$(eval $(call sim_variant,$(SIM_TOBJ),$(SAN),$(firstword $(subst -, ,$(v))),$(lastword $(subst -, ,$(v))))))
+
+# $(1) = impl, $(2) = rate: the binary and its sanitized test copy (ASan + UBSan).
+define sim_link
+$(HOST_BIN)/flywheel-sim-$(1)-$(2): $$(SIM_OBJS_sim_$(1)-$(2))
+	@mkdir -p $$(@D)
+	$(CC) $$^ -lm -o $$@
+
+$(SIM_TBIN)/flywheel-sim-$(1)-$(2): $$(SIM_OBJS_obj_$(1)-$(2))
+	@mkdir -p $$(@D)
+	$(CC) $(SAN) $$^ -lm -o $$@
+endef
+$(foreach v,$(SIM_VARIANTS),$(eval $(call sim_link,$(firstword $(subst -, ,$(v))),$(lastword $(subst -, ,$(v))))))
+
+$(HOST_BIN)/flywheel-sim: $(HOST_BIN)/flywheel-sim-float-50
+	cp $< $@
+
+SIM_HOST_BINS := $(foreach v,$(SIM_VARIANTS),$(HOST_BIN)/flywheel-sim-$(v))
+SIM_TEST_BINS := $(foreach v,$(SIM_VARIANTS),$(SIM_TBIN)/flywheel-sim-$(v))
+HOST_BINS += $(SIM_HOST_BINS) $(HOST_BIN)/flywheel-sim
+
+.PHONY: sim test-sim test-sim-plant bench-sim run
+sim: $(SIM_HOST_BINS) $(HOST_BIN)/flywheel-sim

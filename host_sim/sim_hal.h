@@ -1,0 +1,56 @@
+/*
+ * sim_hal.h - state behind host_sim's implementation of the hal/ headers.
+ *
+ * The firmware runs in one thread: sim_run calls fw_isr_can_rx() for each received frame
+ * and then fw_isr_tick() once per tick, so "interrupts" never preempt each other and the
+ * critical sections only need to nest correctly.
+ */
+#ifndef SIM_HAL_H
+#define SIM_HAL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "hal_can.h"
+#include "hal_motor.h"
+#include "sim_plant.h"
+
+typedef struct sim_hal {
+    sim_plant *plant;
+    uint64_t now_us; /* simulated time of the current tick */
+    const char *ifname;
+    unsigned rcvbuf;
+    int can_h; /* sim_os handle of the filtered RX/TX socket, -1 before start */
+    hal_can_filter filters[8];
+    unsigned n_filters;
+    hal_can_counters counters;
+    uint64_t tx_frames;
+    uint32_t tick_hz; /* 0 until hal_tick_start() */
+    bool realtime;
+    uint64_t next_deadline_ns; /* real time mode: when the next tick is due */
+    hal_motor_idle idle;
+    bool bridge_on;
+    int32_t duty_q15;
+    uint32_t wd_timeout_ms; /* 0 until hal_watchdog_start() */
+    uint64_t wd_last_kick_us;
+    uint32_t wd_expired; /* times the watchdog would have reset the MCU */
+    uint32_t crit_depth;
+    uint32_t crit_errors; /* unbalanced exits */
+    char err[320];        /* why hal_can_start failed */
+} sim_hal;
+
+extern sim_hal sim_hal_state;
+
+/* Reset the port's state for a run on ifname with this plant. */
+void sim_hal_setup(sim_plant *plant, const char *ifname, unsigned rcvbuf, bool realtime);
+
+/* Did the frame pass the firmware's acceptance filters (as the kernel applies them)? */
+bool sim_hal_filter_match(uint32_t id);
+
+/* Push the firmware's motor command into the plant. */
+void sim_hal_apply_drive(void);
+
+/* Watchdog check after a tick: true once per expiry (no kick within the timeout). */
+bool sim_hal_watchdog_expired(void);
+
+#endif /* SIM_HAL_H */
