@@ -35,7 +35,7 @@ import sysidlib as sl  # noqa: E402
 # The simulated flywheel: the tutorial's, with measurable friction (flywheel-sim options).
 PLANT = {
     "motor": "NEO", "motors": 2, "gearing": 1.0, "inertia": 0.00032, "viscous": 2e-5,
-    "coulomb": 0.03, "battery-r": 0.015, "enc-noise": 0.25,
+    "coulomb": 0.03, "battery-r": 0.015, "enc-noise": 0.25, "cpr": 2048,
 }
 
 
@@ -190,7 +190,7 @@ def main():
         print(f"     {key:9s} fitted {g[key][0][0]:.6g}   config {g0[key][0][0]:.6g}")
 
     rate = int(round(1.0 / g["dt"]))
-    cpr = int(g["inputs"]["counts_per_rev"])
+    cpr = PLANT["cpr"]
     r_set = 400.0
     loop_csv = os.path.join(out, "loop.csv")
     lines = []
