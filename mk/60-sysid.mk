@@ -10,7 +10,7 @@ SYSID_BINS := $(HOST_BIN)/gaingen $(HOST_BIN)/flywheel-sim $(HOST_BIN)/flywheel-
 TEST_SUITES += test-sysid
 
 .PHONY: test-sysid sysid-demo
-test-sysid: bootstrap $(HOST_BIN)/gaingen $(HOST_BIN)/flywheel-sim
+test-sysid: bootstrap $(SYSID_BINS)
 	SYSID_GAINGEN=$(HOST_BIN)/gaingen SYSID_SIM=$(HOST_BIN)/flywheel-sim \
 	    SYSID_REPLAY=$(HOST_BIN)/flywheel-replay SYSID_CONFIG=$(GAINS_CONF) \
 	    $(PY) -m pytest -q -p no:cacheprovider tests/sysid

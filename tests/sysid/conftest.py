@@ -61,3 +61,8 @@ def record(sim, out_dir, test, plant, seed=1):
         args += [f"--{k}", str(v)]
     run(args)
     return path
+
+
+@pytest.fixture(scope="session")
+def replay_bin():
+    return _bin("SYSID_REPLAY", "flywheel-replay")

@@ -100,3 +100,50 @@ def test_replay_plot(logs, gaingen, config, tmp_path):
          "--plot", str(png)])
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert png.stat().st_size > 20000
+
+
+def test_demo_plant_matches_the_simulator(sim, tmp_path):
+    """make sysid-demo closes the loop on a numpy model of flywheel-sim's plant: it must
+    follow the simulator's own step response (noise off, same encoder)."""
+    import demo
+
+    plant = dict(demo.PLANT, **{"enc-noise": 0})
+    log = np.genfromtxt(record(sim, tmp_path, "dynamic", dict(plant, **{"sysid-direction":
+                                                                       "forward"})),
+                        delimiter=",", names=True)
+    dt = float(np.median(np.diff(log["t"])))
+    p = demo.Plant(plant, plant["cpr"])
+    mine = []
+    for u in log["voltage"]:
+        mine.append(p.measure(dt) if mine else 0.0)
+        p.advance(u, dt)
+    lsb = 2 * np.pi / (plant["cpr"] * dt)
+    err = np.array(mine) - log["velocity"]
+    assert np.max(np.abs(log["velocity"])) > 300
+    assert np.sqrt(np.mean(err**2)) < 0.5 * lsb
+    assert np.max(np.abs(err)) <= 1.01 * lsb
+
+
+def test_sysid_demo_runs(sim, gaingen, config, replay_bin, tmp_path):
+    import os
+
+    import demo
+    from conftest import ROOT
+
+    out = tmp_path / "demo"
+    p = run([PY, os.path.join(ROOT, "tools/sysid/demo.py"), "--out", str(out), "--config",
+             config, "--gaingen", gaingen, "--sim", sim, "--replay", replay_bin])
+    text = p.stdout
+    for n in range(1, 7):
+        assert f"sysid-demo: {n}." in text
+    frag = sysidlib.read_fragment(str(out / "fit.conf"))
+    w = expected(**{k: demo.PLANT[k] for k in PHYS})
+    assert frag["kv"] == pytest.approx(w["kv"], rel=0.02)
+    assert frag["ka"] == pytest.approx(w["ka"], rel=0.02)
+    g = json.loads((out / "gains.json").read_text())
+    assert g["inputs"]["model"] == "sysid"
+    assert g["inputs"]["kv"] == pytest.approx(frag["kv"], rel=1e-8)
+    loop = np.genfromtxt(out / "loop.csv", delimiter=",", names=True)
+    assert abs(loop["omega"][-1] - 400) < 0.02 * 400  # the fitted gains hold the setpoint
+    for png in ("replay.png", "filters.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
