@@ -16,6 +16,7 @@
 #   make fuzz            the same, open-ended (FUZZ_VARIANT=fixed-50 by default, FUZZ_ARGS=...)
 
 GAINS_H ?= $(GEN)/fw_gains.h
+FW_APP_GAINS_H ?= $(GAINS_H)
 # Where "gen/fw_gains.h" is found; override only to develop against a stand-in.
 FW_GAINS_ROOT ?= $(BUILD)
 
@@ -33,8 +34,8 @@ FW_APP_IMPLS := float fixed
 FW_APP_VARIANTS := $(foreach i,$(FW_APP_IMPLS),$(foreach r,$(FW_APP_RATES),$(i)-$(r)))
 
 APP_TEST_DIR := $(BUILD)/tests/app
-APP_TEST_DEPS := $(FW_APP_HDRS) $(wildcard hal/mock/*.h tests/app/*.h) $(GAINS_H) mk/30-app.mk
-APP_TEST_LIBS := -lcmocka
+APP_TEST_DEPS := $(FW_APP_HDRS) $(wildcard hal/mock/*.h tests/app/*.h) $(FW_APP_GAINS_H) mk/30-app.mk
+APP_TEST_LIBS := -lcmocka -lm
 
 # $(1) = impl, $(2) = rate: objects of the firmware + mock HAL (CORE_CFLAGS, sanitized),
 # the cmocka binaries and the protocol harness for that variant.
@@ -45,7 +46,8 @@ $(APP_TEST_DIR)/$(1)-$(2)/o/%.o: %.c $(APP_TEST_DEPS)
 
 $(APP_TEST_DIR)/$(1)-$(2)/t/%.o: tests/app/%.c $(APP_TEST_DEPS)
 	@mkdir -p $$(@D)
-	$(CC) $(HOST_CFLAGS) $(SAN) $(call fw_app_cppflags,$(2)) -Ihal/mock -Itests/app -c $$< -o $$@
+	$(CC) $(HOST_CFLAGS) $(SAN) $(call fw_app_cppflags,$(2)) -Ihal/mock -Itests/app \
+	    -DFW_TEST_IMPL_FIXED=$(if $(filter fixed,$(1)),1,0) -DFW_TEST_VARIANT_NAME='"$(1)-$(2)"' -c $$< -o $$@
 
 APP_OBJS_$(1)-$(2) := $(patsubst %.c,$(APP_TEST_DIR)/$(1)-$(2)/o/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(1)) $(HAL_MOCK_SRCS))
 
@@ -71,7 +73,7 @@ test-app: $(APP_TEST_BINS) $(APP_TEST_DIR)/test-f32bits-fixed-50
 	@set -e; for t in $^; do echo "--- $$t"; $$t; done
 
 test-protocol: $(APP_HARNESS_BINS)
-	FW_HARNESS_DIR=$(APP_TEST_DIR) FW_GAINS_H=$(GAINS_H) $(PY) -m pytest -q tests/app
+	FW_HARNESS_DIR=$(APP_TEST_DIR) FW_GAINS_H=$(FW_APP_GAINS_H) $(PY) -m pytest -q tests/app
 
 # ---- fuzzing (clang, libFuzzer) ----
 FUZZ_CC := clang

@@ -6,9 +6,9 @@
  * copies it inside a critical section.
  *
  * One tick, in order: sample encoder and battery; age the heartbeat and setpoint; drain
- * the RX ring; apply disables the ring had to drop; state machine (an output cut takes
- * effect in this tick); every FW_TICKS_PER_STEP-th tick the control step and the
- * watchdog kick; status frames; overrun check.
+ * the RX ring; apply disables the ring had to drop; latch sensor faults; state machine
+ * (an output cut takes effect in this tick); every FW_TICKS_PER_STEP-th tick the control step and
+ * the watchdog kick; status frames; overrun check.
  */
 #include "fw_app.h"
 
@@ -238,9 +238,9 @@ static void fw_control_step(void) {
         }
         faults = fw_ctl_step(fw_count_delta(fw_app.count, fw_app.step_count), closed,
                              fw_app.battery_mv, &duty);
-    } else {
-        faults = FW_CTL_ENCODER_FAULT; /* no measurement over this period */
     }
+    /* else no measurement over this period: a failed read latched its fault already, and
+     * the first period after init has no baseline; the estimate just waits */
     if ((faults & FW_CTL_ENCODER_FAULT) != 0u) {
         fw_latch(FW_FAULT_ENCODER);
     }
@@ -328,17 +328,9 @@ static void fw_tick_body(void) {
     hal_can_frame f;
 
     fw_app.ticks++;
+    /* sample first: the control period is measured between these instants */
     fw_app.count_ok = hal_encoder_read(&enc) == HAL_OK;
-    if (fw_app.count_ok) {
-        fw_app.count = enc.count;
-    } else {
-        fw_app.period_ok = false;
-        fw_latch(FW_FAULT_ENCODER);
-    }
     fw_app.battery_mv = hal_battery_mv();
-    if (fw_app.battery_mv < FW_BATTERY_MIN_MV || fw_app.battery_mv > FW_BATTERY_MAX_MV) {
-        fw_latch(FW_FAULT_BATTERY);
-    }
 
     fw_app.heartbeat_age = fw_age_inc(fw_app.heartbeat_age);
     fw_app.setpoint_age = fw_age_inc(fw_app.setpoint_age);
@@ -352,6 +344,17 @@ static void fw_tick_body(void) {
     }
     if ((lost & FW_LOST_COMMAND) != 0u) {
         fw_app.command_disabled = true;
+    }
+
+    /* after the frames, so a clear-faults command cannot clear a fault present now */
+    if (fw_app.count_ok) {
+        fw_app.count = enc.count;
+    } else {
+        fw_app.period_ok = false;
+        fw_latch(FW_FAULT_ENCODER);
+    }
+    if (fw_app.battery_mv < FW_BATTERY_MIN_MV || fw_app.battery_mv > FW_BATTERY_MAX_MV) {
+        fw_latch(FW_FAULT_BATTERY);
     }
 
     fw_update_state();
@@ -422,6 +425,12 @@ hal_status fw_app_init(const fw_app_config *cfg) {
     fw_app.heartbeat_age = FW_AGE_MAX;
     fw_app.setpoint_age = FW_AGE_MAX;
     fw_app.period_ok = true;
+    hal_encoder_sample enc;
+    if (hal_encoder_read(&enc) == HAL_OK) { /* baseline of the first control period */
+        fw_app.count = enc.count;
+        fw_app.step_count = enc.count;
+        fw_app.step_count_ok = true;
+    }
     fw_rx_ring_init(&fw_app_ring);
     atomic_store(&fw_app_lost_disables, 0u);
     atomic_store(&fw_app_in_tick, 0u);

@@ -62,11 +62,7 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
         return 0u;
     }
     /* estimator only: the motor is not driven, so predict with u = 0 */
-    fw_loop_f32 *l = &fw_ctl.loop;
-    l->xhat += g->kalman_k * (y - l->xhat);
-    l->xhat = g->ad * l->xhat;
-    l->r_prev = l->xhat;
-    l->u = 0.0f;
+    fw_loop_f32_observe(&fw_ctl.loop, g, y);
     return 0u;
 }
 

@@ -35,16 +35,6 @@ static int32_t fw_ctl_q_apply(fw_qcoef c, int32_t x) {
     return mag > 0x7FFFFFFFull ? INT32_MAX : (int32_t)mag;
 }
 
-static int32_t fw_ctl_sat32(int64_t v) {
-    if (v > INT32_MAX) {
-        return INT32_MAX;
-    }
-    if (v < INT32_MIN) {
-        return INT32_MIN;
-    }
-    return (int32_t)v;
-}
-
 void fw_ctl_init(void) {
     memset(&fw_ctl, 0, sizeof fw_ctl);
     fw_loop_q_reset(&fw_ctl.loop, 0);
@@ -88,12 +78,7 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
         return 0u;
     }
     /* estimator only: the motor is not driven, so predict with u = 0 */
-    fw_loop_q *l = &fw_ctl.loop;
-    l->xhat = fw_ctl_sat32((int64_t)l->xhat +
-                           fw_ctl_q_apply(g->kalman_k, fw_ctl_sat32((int64_t)y - l->xhat)));
-    l->xhat = fw_ctl_q_apply(g->ad, l->xhat);
-    l->r_prev = l->xhat;
-    l->u = 0;
+    fw_loop_q_observe(&fw_ctl.loop, g, y);
     return 0u;
 }
 

@@ -3,6 +3,7 @@
  */
 #include "hal_mock.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "hal_battery.h"
@@ -51,6 +52,9 @@ void hal_critical_exit(hal_irq_state state) {
 
 hal_status hal_encoder_read(hal_encoder_sample *out) {
     hal_mock.encoder_reads++;
+    if (hal_mock.on_encoder_read != NULL) {
+        hal_mock.on_encoder_read();
+    }
     if (hal_mock.encoder_fault) {
         return HAL_EIO;
     }

@@ -1,0 +1,965 @@
+/*
+ * test_app.c - cmocka suite for firmware/app over the mock HAL: schedule, state machine
+ * and its timing to the tick, frame handling and every bad-input case, RX ring overflow,
+ * overrun detection, re-enable without a voltage jump, status frame periods and contents.
+ *
+ * Built once per variant (float/fixed x 50/1000 Hz). Frames are built and parsed here by
+ * hand from the byte layout in docs/can-protocol.md, not with fw_protocol.c; expected
+ * control outputs come from a double-precision model of the loop using the build's gains.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+#include <math.h>
+
+#include "fw_app.h"
+#include "fw_ctl.h"
+#include "fw_gains_sel.h"
+#include "hal_mock.h"
+#include "hal_tick.h"
+
+/* Independent spellings of the protocol constants (docs/can-protocol.md, device 0). */
+#define ID_SETPOINT     0x02080400u
+#define ID_COMMAND      0x02080440u
+#define ID_IDENTITY_REQ 0x02080480u
+#define ID_STATUS0      0x02080800u
+#define ID_STATUS1      0x02080840u
+#define ID_IDENTITY     0x02080880u
+#define ID_HEARTBEAT    0x01011840u
+#define HB_ENABLED      0x02u
+#define HB_SYSWD        0x10u
+#define HB_GO           (HB_ENABLED | HB_SYSWD)
+
+#define ST_DISABLED 0
+#define ST_ENABLED  1
+#define ST_FAULT    2
+
+#define F_BATTERY      0x01u
+#define F_ENCODER      0x02u
+#define F_OVERRUN      0x04u
+#define I_HEARTBEAT    0x10u
+#define I_ROBOT        0x20u
+#define I_SETPOINT     0x40u
+#define I_COMMAND      0x80u
+#define F_LATCHED_TEST 0x07u
+
+/* ring capacity as documented */
+#define FW_RX_RING_SIZE_TEST 32u
+
+/* cmocka's assert_float_equal works in float: compare in double instead */
+#define assert_near(a, b, eps)                                                                     \
+    do {                                                                                           \
+        const double a_ = (double)(a), b_ = (double)(b), e_ = (double)(eps);                       \
+        if (!(fabs(a_ - b_) <= e_)) {                                                              \
+            fail_msg("%s = %.9g, expected %.9g +- %.3g", #a, a_, b_, e_);                          \
+        }                                                                                          \
+    } while (0)
+
+static const fw_gains_f32 G = FW_GAINS_F32_INIT;
+static const unsigned STEP = 1000u / FW_CONTROL_HZ; /* ticks per control step */
+static uint8_t dev;
+
+/* ---- helpers ---- */
+
+static void app_start(uint8_t device, uint16_t sp_timeout, uint16_t p0, uint16_t p1) {
+    hal_mock_reset();
+    dev = device;
+    fw_app_config c = {.device_number = device,
+                       .setpoint_timeout_ms = sp_timeout,
+                       .status0_period_ms = p0,
+                       .status1_period_ms = p1};
+    assert_int_equal(fw_app_init(&c), HAL_OK);
+}
+
+static int setup(void **state) {
+    (void)state;
+    app_start(0, 0, 0, 0);
+    return 0;
+}
+
+static void tick(unsigned n) {
+    for (unsigned i = 0; i < n; i++) {
+        hal_mock.clock_us += 1000u;
+        fw_isr_tick();
+    }
+}
+
+static void rx(uint32_t id, uint8_t dlc, const uint8_t *data) {
+    hal_can_frame f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.dlc = dlc;
+    if (data != NULL) {
+        memcpy(f.data, data, dlc > 8 ? 8 : dlc);
+    }
+    fw_isr_can_rx(&f);
+}
+
+static uint32_t f2bits(float v) {
+    uint32_t b;
+    memcpy(&b, &v, sizeof b);
+    return b;
+}
+
+static float bits2f(uint32_t b) {
+    float v;
+    memcpy(&v, &b, sizeof v);
+    return v;
+}
+
+static void rx_setpoint_bits(uint32_t b) {
+    const uint8_t d[4] = {(uint8_t)b, (uint8_t)(b >> 8), (uint8_t)(b >> 16), (uint8_t)(b >> 24)};
+    rx(ID_SETPOINT | dev, 4, d);
+}
+
+static void rx_setpoint(float r) {
+    rx_setpoint_bits(f2bits(r));
+}
+
+static void rx_heartbeat(uint8_t flags) {
+    uint8_t d[8] = {0};
+    d[4] = flags;
+    rx(ID_HEARTBEAT, 8, d);
+}
+
+static void rx_command(uint8_t c) {
+    rx(ID_COMMAND | dev, 1, &c);
+}
+
+static fw_telemetry tel(void) {
+    fw_telemetry t;
+    fw_app_get_telemetry(&t);
+    return t;
+}
+
+/* Heartbeat and setpoint, one tick: ENABLED. */
+static void enable(float r) {
+    rx_heartbeat(HB_GO);
+    rx_setpoint(r);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+}
+
+/* Keep the robot side alive (heartbeat + setpoint every 20 ms) for n ticks. */
+static void alive(float r, unsigned n) {
+    for (unsigned i = 0; i < n; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+            rx_setpoint(r);
+        }
+        tick(1);
+    }
+}
+
+/* Run to the tick right after the next control step. */
+static void to_next_step(void) {
+    const uint32_t s = tel().control_steps;
+    while (tel().control_steps == s) {
+        tick(1);
+    }
+}
+
+static unsigned count_tx(uint32_t id) {
+    unsigned n = 0;
+    for (unsigned i = 0; i < hal_mock.n_tx; i++) {
+        n += hal_mock.tx[i].frame.id == id;
+    }
+    return n;
+}
+
+static const hal_can_frame *last_tx(uint32_t id) {
+    for (unsigned i = hal_mock.n_tx; i-- > 0;) {
+        if (hal_mock.tx[i].frame.id == id) {
+            return &hal_mock.tx[i].frame;
+        }
+    }
+    return NULL;
+}
+
+static uint32_t le32(const uint8_t *p) {
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static int le16s(const uint8_t *p) {
+    const unsigned v = (unsigned)p[0] | (unsigned)p[1] << 8;
+    return v >= 32768u ? (int)v - 65536 : (int)v;
+}
+
+/* Plant in double: the build's discrete model, driven by the duty the firmware applies. */
+typedef struct plant {
+    double v;   /* rad/s */
+    double acc; /* fractional encoder counts not yet emitted */
+} plant;
+
+/* Advance one tick: the plant moves 1/STEP of a control period per tick. */
+static void plant_tick(plant *p) {
+    const double volts = (double)hal_mock_output() / 32767.0 * (double)hal_mock.battery_mv / 1000.0;
+    const double a = pow((double)G.ad, 1.0 / (double)STEP);
+    const double b = (double)G.bd * (1.0 - a) / (1.0 - (double)G.ad);
+    p->v = a * p->v + b * volts;
+    p->acc += p->v / (double)G.enc_vel / (double)STEP;
+    const double whole = floor(p->acc);
+    p->acc -= whole;
+    hal_mock.encoder_count = (int32_t)((uint32_t)hal_mock.encoder_count + (uint32_t)(int32_t)whole);
+}
+
+static void run_plant(plant *p, float r, unsigned n) {
+    for (unsigned i = 0; i < n; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+            rx_setpoint(r);
+        }
+        plant_tick(p);
+        tick(1);
+    }
+}
+
+/* ---- init ---- */
+
+static void test_init_filters_watchdog_motor(void **state) {
+    (void)state;
+    app_start(5, 0, 0, 0);
+    assert_int_equal(hal_mock.n_filters, 3);
+    int own = 0, hb = 0, bc = 0;
+    for (unsigned i = 0; i < hal_mock.n_filters; i++) {
+        const hal_can_filter *f = &hal_mock.filters[i];
+        if (((f->id ^ (ID_SETPOINT | 5u)) & f->mask) == 0u) {
+            own++;
+            assert_true(((f->id ^ (ID_COMMAND | 5u)) & f->mask) == 0u);
+            assert_true(((f->id ^ (ID_IDENTITY_REQ | 5u)) & f->mask) == 0u);
+            assert_true(((f->id ^ (ID_COMMAND | 6u)) & f->mask) != 0u);  /* other device */
+            assert_true(((f->id ^ (0x03080400u | 5u)) & f->mask) != 0u); /* other type */
+            assert_true(((f->id ^ (0x02090400u | 5u)) & f->mask) != 0u); /* other maker */
+        }
+        hb += f->id == ID_HEARTBEAT && f->mask == 0x1FFFFFFFu;
+        bc += f->id == 0u && f->mask == 0x1FFFFFFFu;
+    }
+    assert_int_equal(own, 1);
+    assert_int_equal(hb, 1);
+    assert_int_equal(bc, 1);
+    assert_int_equal(hal_mock.watchdog_start_calls, 1);
+    assert_true(hal_mock.watchdog_timeout_ms > 1000u / FW_CONTROL_HZ);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(hal_mock.idle, HAL_MOTOR_COAST);
+    assert_int_equal(tel().state, ST_DISABLED);
+}
+
+static void test_init_rejects_bad_config(void **state) {
+    (void)state;
+    hal_mock_reset();
+    fw_app_config c = {.device_number = 63};
+    assert_int_equal(fw_app_init(&c), HAL_EINVAL);
+    assert_int_equal(fw_app_init(NULL), HAL_EINVAL);
+    c.device_number = 62;
+    c.setpoint_timeout_ms = 1001;
+    assert_int_equal(fw_app_init(&c), HAL_EINVAL);
+    c.setpoint_timeout_ms = 0;
+    c.status0_period_ms = 10001;
+    assert_int_equal(fw_app_init(&c), HAL_EINVAL);
+    c.status0_period_ms = 0;
+    c.status1_period_ms = 60000;
+    assert_int_equal(fw_app_init(&c), HAL_EINVAL);
+    assert_int_equal(hal_mock.can_start_calls, 0);
+    c.status1_period_ms = 0;
+    hal_mock.can_start_result = HAL_ENODEV;
+    assert_int_equal(fw_app_init(&c), HAL_ENODEV);
+    hal_mock.can_start_result = HAL_OK;
+    assert_int_equal(fw_app_init(&c), HAL_OK);
+}
+
+/* ---- schedule ---- */
+
+static void test_schedule_control_every_step(void **state) {
+    (void)state;
+    const unsigned reads0 = hal_mock.encoder_reads;
+    for (unsigned t = 1; t <= 200; t++) {
+        tick(1);
+        const fw_telemetry x = tel();
+        assert_int_equal(x.ticks, t);
+        assert_int_equal(x.control_steps, t / STEP);
+        assert_int_equal(hal_mock.watchdog_kicks, t / STEP); /* kicked only by a step */
+    }
+    assert_int_equal(hal_mock.encoder_reads - reads0, 200); /* the encoder is sampled every tick */
+}
+
+static void test_schedule_duty_changes_only_on_steps(void **state) {
+    (void)state;
+    enable(300.0f);
+    plant p = {0};
+    unsigned changes = 0, writes_off_step = 0;
+    for (unsigned i = 0; i < 400; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+            rx_setpoint(300.0f);
+        }
+        const unsigned calls = hal_mock.set_duty_calls;
+        const uint32_t steps = tel().control_steps;
+        const int32_t before = hal_mock_output();
+        plant_tick(&p);
+        tick(1);
+        const bool stepped = tel().control_steps != steps;
+        if (!stepped) {
+            writes_off_step += hal_mock.set_duty_calls != calls;
+        }
+        changes += hal_mock_output() != before;
+    }
+    assert_int_equal(writes_off_step, 0);
+    assert_true(changes > 0);
+}
+
+static void test_velocity_from_counts_over_period(void **state) {
+    (void)state;
+    /* constant 40 counts per control period -> y = 40 * enc_vel */
+    for (unsigned k = 0; k < 5; k++) {
+        for (unsigned i = 0; i < STEP; i++) {
+            if (i == STEP / 2) {
+                hal_mock.encoder_count += 40;
+            }
+            tick(1);
+        }
+        assert_near(tel().y, 40.0 * (double)G.enc_vel, 1e-3 * 40.0 * (double)G.enc_vel);
+    }
+    /* counts wrap modulo 2^32 without a fault */
+    hal_mock_reset();
+    hal_mock.encoder_count = INT32_MAX - 10;
+    const fw_app_config c = {.device_number = 0};
+    assert_int_equal(fw_app_init(&c), HAL_OK);
+    hal_mock.encoder_count = INT32_MIN + 9; /* +20 counts across the wrap */
+    tick(STEP);
+    assert_near(tel().y, 20.0 * (double)G.enc_vel, 1e-3 * 20.0 * (double)G.enc_vel);
+    assert_int_equal(tel().faults & F_ENCODER, 0);
+}
+
+/* ---- state machine ---- */
+
+static void test_enable_requires_everything(void **state) {
+    (void)state;
+    tick(1);
+    assert_int_equal(tel().faults, I_HEARTBEAT | I_SETPOINT);
+    rx_setpoint(100.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().faults, I_HEARTBEAT);
+    rx_heartbeat(HB_ENABLED); /* system watchdog bit clear */
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().faults, I_ROBOT);
+    rx_heartbeat(HB_SYSWD); /* not enabled */
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().faults, I_ROBOT);
+    rx_heartbeat(HB_GO | 0x0Du); /* other flags do not matter */
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    assert_int_equal(tel().faults, 0);
+    to_next_step();
+    assert_true(hal_mock.motor_enabled);
+    assert_true(hal_mock_output() > 0); /* positive reference from rest: forward */
+}
+
+static void test_sign_of_output(void **state) {
+    (void)state;
+    enable(-250.0f);
+    to_next_step();
+    assert_true(hal_mock_output() < 0);
+    assert_true(tel().u < 0.0f);
+}
+
+static void test_heartbeat_loss_timing(void **state) {
+    (void)state;
+    enable(200.0f);
+    alive(200.0f, 2 * STEP + 1);
+    assert_true(hal_mock.motor_enabled);
+    /* the setpoint stays fresh; the heartbeat stops after this tick */
+    rx_heartbeat(HB_GO);
+    rx_setpoint(200.0f);
+    tick(1); /* tick T: last heartbeat */
+    for (unsigned i = 1; i < 100; i++) {
+        if (i % 20u == 0u) {
+            rx_setpoint(200.0f);
+        }
+        const uint32_t t0 = tel().ticks;
+        tick(1);
+        assert_int_equal(tel().ticks, t0 + 1);
+    }
+    /* T + 99 */
+    assert_int_equal(tel().state, ST_ENABLED);
+    assert_true(hal_mock.motor_enabled);
+    tick(1); /* T + 100: 100 ms without a heartbeat */
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(hal_mock_output(), 0);
+    assert_true(tel().faults & I_HEARTBEAT);
+    assert_near(tel().u, 0.0, 0.0);
+    /* it comes back by itself when the heartbeat does */
+    rx_heartbeat(HB_GO);
+    rx_setpoint(200.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+}
+
+static void test_heartbeat_disabled_flag_disables_next_tick(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    assert_true(hal_mock.motor_enabled);
+    rx_heartbeat(HB_SYSWD); /* robot disabled */
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    rx_heartbeat(HB_ENABLED); /* system watchdog dropped */
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+}
+
+static void setpoint_timeout_case(uint16_t cfg_ms, unsigned expect_ms) {
+    app_start(0, cfg_ms, 0, 0);
+    rx_heartbeat(HB_GO);
+    rx_setpoint(150.0f);
+    tick(1); /* tick S: the setpoint */
+    assert_int_equal(tel().state, ST_ENABLED);
+    for (unsigned i = 1; i < expect_ms; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+        }
+        tick(1);
+        assert_int_equal(tel().state, ST_ENABLED);
+    }
+    if (expect_ms % 20u == 0u) {
+        rx_heartbeat(HB_GO);
+    }
+    tick(1); /* S + timeout */
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().faults, I_SETPOINT);
+    assert_false(hal_mock.motor_enabled);
+}
+
+static void test_setpoint_timeout_default_100ms(void **state) {
+    (void)state;
+    setpoint_timeout_case(0, 100);
+}
+
+static void test_setpoint_timeout_configured(void **state) {
+    (void)state;
+    setpoint_timeout_case(35, 35);
+    setpoint_timeout_case(250, 250);
+}
+
+static void test_broadcast_disable_next_tick(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    tick(1); /* mid control period in the 50 Hz build */
+    assert_true(hal_mock.motor_enabled);
+    rx(0u, 0, NULL);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(tel().faults & I_COMMAND, I_COMMAND);
+    /* heartbeat alone does not re-enable; a new setpoint does */
+    rx_heartbeat(HB_GO);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    rx_setpoint(200.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    /* any DLC counts as a broadcast disable */
+    const uint8_t d[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    rx(0u, 8, d);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().rejected_frames, 0);
+}
+
+static void test_disable_command_latches_until_clear(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    rx_command(0);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(tel().faults, I_COMMAND);
+    alive(200.0f, 300); /* fresh setpoints and heartbeats do not re-enable */
+    assert_int_equal(tel().state, ST_DISABLED);
+    rx_command(1);
+    rx_heartbeat(HB_GO);
+    rx_setpoint(200.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    assert_int_equal(tel().rejected_frames, 0);
+}
+
+static void test_battery_fault_latches(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    hal_mock.battery_mv = 4499; /* below 4.5 V */
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(tel().faults & F_BATTERY, F_BATTERY);
+    hal_mock.battery_mv = 12000;
+    alive(200.0f, 100);
+    assert_int_equal(tel().state, ST_FAULT); /* latched */
+    rx_command(1);
+    alive(200.0f, 1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    hal_mock.battery_mv = 30001; /* absurd */
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    hal_mock.battery_mv = 0; /* open divider */
+    rx_command(1);
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    /* edges of the valid range are fine */
+    hal_mock.battery_mv = 4500;
+    rx_command(1);
+    alive(200.0f, 1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    hal_mock.battery_mv = 30000;
+    alive(200.0f, 1);
+    assert_int_equal(tel().state, ST_ENABLED);
+}
+
+static void test_encoder_fault_read_error(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    hal_mock.encoder_fault = true;
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    assert_false(hal_mock.motor_enabled);
+    assert_int_equal(tel().faults & F_ENCODER, F_ENCODER);
+    hal_mock.encoder_fault = false;
+    alive(200.0f, 3 * STEP);
+    rx_command(1);
+    alive(200.0f, 1);
+    assert_int_equal(tel().state, ST_ENABLED);
+}
+
+static void test_encoder_fault_implausible_velocity(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    /* a jump of counts worth 3x free speed over one period */
+    const double counts = 3.0 * (double)G.r_max / (double)G.enc_vel;
+    const float xhat_before = tel().xhat;
+    hal_mock.encoder_count += (int32_t)counts;
+    to_next_step();
+    assert_int_equal(tel().state, ST_FAULT);
+    assert_int_equal(tel().faults & F_ENCODER, F_ENCODER);
+    assert_false(hal_mock.motor_enabled);
+    /* the glitch did not enter the estimate */
+    assert_true(fabsf(tel().xhat) < fabsf(xhat_before) + 2.0f * G.r_max * 0.01f + 50.0f);
+}
+
+static void test_overrun_pending_tick(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    hal_mock.tick_pending_once = 1;
+    tick(1);
+    const fw_telemetry x = tel();
+    assert_int_equal(x.state, ST_FAULT);
+    assert_int_equal(x.overruns, 1);
+    assert_int_equal(x.faults & F_OVERRUN, F_OVERRUN);
+    assert_false(hal_mock.motor_enabled);
+    tick(10);
+    assert_int_equal(tel().overruns, 1);
+}
+
+static unsigned reenter_budget;
+static void reenter_tick(void) {
+    if (reenter_budget > 0) {
+        reenter_budget--;
+        fw_isr_tick(); /* a tick arriving while the previous one runs */
+    }
+}
+
+static void test_overrun_reentry(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    const uint32_t ticks = tel().ticks;
+    reenter_budget = 1;
+    hal_mock.on_encoder_read = reenter_tick;
+    tick(1);
+    hal_mock.on_encoder_read = NULL;
+    const fw_telemetry x = tel();
+    assert_int_equal(x.ticks, ticks + 1); /* the nested call did not run a tick */
+    assert_int_equal(x.overruns, 1);
+    assert_int_equal(x.state, ST_FAULT);
+    assert_false(hal_mock.motor_enabled);
+}
+
+/* ---- re-enable without a voltage jump ---- */
+
+static void test_reenable_from_estimate(void **state) {
+    (void)state;
+    plant p = {0};
+    enable(300.0f);
+    run_plant(&p, 300.0f, 2000);
+    assert_near(p.v, 300.0, 6.0); /* closed loop reached the reference */
+    assert_near(tel().xhat, 300.0, 6.0);
+    /* disable: the flywheel coasts, the estimator follows it */
+    rx_command(0);
+    for (unsigned i = 0; i < 40; i++) {
+        plant_tick(&p);
+        tick(1);
+        assert_false(hal_mock.motor_enabled);
+    }
+    const double v_then = p.v;
+    assert_true(v_then < 250.0 && v_then > 10.0);
+    assert_near(tel().xhat, v_then, (1.0 - (double)G.ad) * v_then + 2.0);
+    /* re-enable at the current estimate: the loop restarts from it (r_prev = xhat), so
+     * the first output is the holding voltage plus feedback on the new measurement, not a
+     * feedforward step from a stale r_prev */
+    const double x0 = (double)tel().xhat;
+    rx_command(1);
+    rx_heartbeat(HB_GO);
+    rx_setpoint((float)x0);
+    const double r = (double)(float)x0;
+    to_next_step();
+    assert_int_equal(tel().state, ST_ENABLED);
+    const double y = (double)tel().y;
+    const double xc = x0 + (double)G.kalman_k * (y - x0);
+    double u = (double)G.lqr_k * (r - xc) + (double)G.ff_r * r - (double)G.ff_rprev * x0;
+    u = u > (double)G.u_max ? (double)G.u_max : u < -(double)G.u_max ? -(double)G.u_max : u;
+    assert_near(tel().u, u, FW_TEST_IMPL_FIXED ? 5e-3 : 1e-3);
+    const double hold = (1.0 - (double)G.ad) / (double)G.bd * x0;
+    assert_near(tel().u, hold, fabs((double)G.lqr_k * (r - xc)) + 1e-2);
+    /* and the estimate did not restart from 0 */
+    assert_near(tel().xhat, (double)G.ad * xc + (double)G.bd * u, 0.02 * x0);
+}
+
+/* ---- bad input: rejected, counted, output unchanged ---- */
+
+typedef struct bad_case {
+    const char *name;
+    uint32_t id;
+    uint8_t dlc;
+    uint8_t data[8];
+} bad_case;
+
+static void expect_rejected(const bad_case *c) {
+    const fw_telemetry before = tel();
+    const int32_t out = hal_mock_output();
+    const unsigned steps = tel().control_steps;
+    rx(c->id, c->dlc, c->data);
+    tick(1);
+    const fw_telemetry after = tel();
+    if (after.rejected_frames != before.rejected_frames + 1) {
+        fail_msg("case %s: rejected %u -> %u", c->name, before.rejected_frames,
+                 after.rejected_frames);
+    }
+    if (after.state != before.state || after.r != before.r) {
+        fail_msg("case %s: state %u -> %u, r %g -> %g", c->name, before.state, after.state,
+                 (double)before.r, (double)after.r);
+    }
+    if (tel().control_steps == steps && hal_mock_output() != out) {
+        fail_msg("case %s: output changed off a control step", c->name);
+    }
+}
+
+static void test_bad_frames_rejected(void **state) {
+    (void)state;
+    enable(123.0f);
+    to_next_step();
+    const float rm = G.r_max;
+    const uint32_t nan_q = 0x7FC00000u, nan_s = 0x7F800001u, nan_neg = 0xFFC00000u;
+    const uint32_t inf_p = 0x7F800000u, inf_n = 0xFF800000u;
+    const uint32_t over = f2bits(rm * 1.001f + 0.01f), under = f2bits(-(rm * 1.001f + 0.01f));
+    const uint32_t huge = f2bits(1e30f);
+#define SP(b)                                                                                      \
+    { (uint8_t)(b), (uint8_t)((b) >> 8), (uint8_t)((b) >> 16), (uint8_t)((b) >> 24) }
+    const bad_case cases[] = {
+        {"setpoint dlc 3", ID_SETPOINT, 3, SP(f2bits(50.0f))},
+        {"setpoint dlc 5", ID_SETPOINT, 5, SP(f2bits(50.0f))},
+        {"setpoint dlc 8", ID_SETPOINT, 8, SP(f2bits(50.0f))},
+        {"setpoint dlc 0", ID_SETPOINT, 0, {0}},
+        {"setpoint qNaN", ID_SETPOINT, 4, SP(nan_q)},
+        {"setpoint sNaN", ID_SETPOINT, 4, SP(nan_s)},
+        {"setpoint -NaN", ID_SETPOINT, 4, SP(nan_neg)},
+        {"setpoint +Inf", ID_SETPOINT, 4, SP(inf_p)},
+        {"setpoint -Inf", ID_SETPOINT, 4, SP(inf_n)},
+        {"setpoint > free speed", ID_SETPOINT, 4, SP(over)},
+        {"setpoint < -free speed", ID_SETPOINT, 4, SP(under)},
+        {"setpoint 1e30", ID_SETPOINT, 4, SP(huge)},
+        {"command dlc 0", ID_COMMAND, 0, {0}},
+        {"command dlc 2", ID_COMMAND, 2, {0, 0}},
+        {"command 2", ID_COMMAND, 1, {2}},
+        {"command 255", ID_COMMAND, 1, {255}},
+        {"identity request dlc 1", ID_IDENTITY_REQ, 1, {0}},
+        {"api index 3", 0x020804C0u, 0, {0}},
+        {"api index 15", 0x02080400u | (15u << 6), 4, SP(f2bits(50.0f))},
+        {"api class 0", 0x02080000u, 4, SP(f2bits(50.0f))},
+        {"api class 2 (own status)", ID_STATUS0, 8, {0}},
+        {"api class 63", 0x0208FC00u, 4, SP(f2bits(50.0f))},
+        {"other device 1", ID_SETPOINT | 1u, 4, SP(f2bits(50.0f))},
+        {"device 63 (broadcast number)", ID_SETPOINT | 63u, 4, SP(f2bits(50.0f))},
+        {"other device disable", ID_COMMAND | 9u, 1, {0}},
+        {"other device type", 0x03080400u, 4, SP(f2bits(50.0f))},
+        {"other manufacturer", 0x02090400u, 4, SP(f2bits(50.0f))},
+        {"heartbeat dlc 7", ID_HEARTBEAT, 7, {0, 0, 0, 0, 0x12}},
+        {"heartbeat dlc 0", ID_HEARTBEAT, 0, {0}},
+        {"id wider than 29 bits", 0x20000000u | ID_SETPOINT, 4, SP(f2bits(50.0f))},
+        {"dlc 9", ID_SETPOINT, 9, SP(f2bits(50.0f))},
+        {"dlc 15", ID_COMMAND, 15, {0}},
+    };
+#undef SP
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        rx_heartbeat(HB_GO); /* stay enabled throughout */
+        rx_setpoint(123.0f);
+        tick(1);
+        expect_rejected(&cases[i]);
+        assert_int_equal(tel().state, ST_ENABLED);
+    }
+    assert_int_equal(tel().rejected_frames, sizeof cases / sizeof cases[0]);
+    assert_near(tel().r, 123.0, 1e-3);
+    assert_int_equal(tel().faults, 0);
+}
+
+static void test_setpoint_range_edges(void **state) {
+    (void)state;
+    enable(0.0f);
+    rx_setpoint(G.r_max * 0.999f);
+    rx_setpoint(-G.r_max * 0.999f);
+    rx_setpoint(-0.0f);
+    rx_setpoint_bits(0x00000001u); /* smallest subnormal: 0 */
+    tick(1);
+    assert_int_equal(tel().rejected_frames, 0);
+    assert_near(tel().r, 0.0, 1e-3);
+}
+
+static void test_bad_heartbeat_does_not_refresh(void **state) {
+    (void)state;
+    enable(200.0f);
+    for (unsigned i = 1; i < 100; i++) {
+        if (i % 10u == 0u) {
+            uint8_t d[8] = {0, 0, 0, 0, HB_GO, 0, 0};
+            rx(ID_HEARTBEAT, 7, d); /* wrong length: not a heartbeat */
+            rx_setpoint(200.0f);
+        }
+        tick(1);
+    }
+    assert_int_equal(tel().state, ST_ENABLED);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().rejected_frames, 9);
+}
+
+/* ---- RX ring ---- */
+
+static void test_ring_overflow_counted(void **state) {
+    (void)state;
+    const uint8_t junk[1] = {0};
+    for (unsigned i = 0; i < FW_RX_RING_SIZE_TEST + 7u; i++) {
+        rx(ID_IDENTITY_REQ | 1u, 1, junk); /* another device: rejected when drained */
+    }
+    tick(1);
+    fw_telemetry x = tel();
+    assert_int_equal(x.rx_overflows, 7);
+    assert_int_equal(x.rejected_frames, FW_RX_RING_SIZE_TEST);
+    /* every queued frame is handled, in order: the last setpoint wins */
+    for (unsigned i = 0; i < FW_RX_RING_SIZE_TEST; i++) {
+        rx_setpoint((float)i);
+    }
+    tick(1);
+    x = tel();
+    assert_int_equal(x.rx_overflows, 7);
+    assert_near(x.r, (double)(FW_RX_RING_SIZE_TEST - 1u), 1e-3);
+    tick(100);
+    const hal_can_frame *s1 = last_tx(ID_STATUS1);
+    assert_non_null(s1);
+    assert_int_equal(s1->data[6], 7);
+    assert_int_equal(s1->data[5], FW_RX_RING_SIZE_TEST);
+}
+
+static void test_ring_full_disable_still_applies(void **state) {
+    (void)state;
+    enable(200.0f);
+    to_next_step();
+    for (unsigned i = 0; i < FW_RX_RING_SIZE_TEST; i++) {
+        rx_setpoint(200.0f);
+    }
+    rx(0u, 0, NULL); /* dropped: the ring is full */
+    tick(1);
+    assert_int_equal(tel().rx_overflows, 1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    /* and the disable command */
+    app_start(0, 0, 0, 0);
+    enable(200.0f);
+    for (unsigned i = 0; i < FW_RX_RING_SIZE_TEST; i++) {
+        rx_heartbeat(HB_GO);
+    }
+    rx_command(0);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    alive(200.0f, 50);
+    assert_int_equal(tel().state, ST_DISABLED); /* latched like a queued one */
+}
+
+/* ---- status frames ---- */
+
+static void test_status_periods_default(void **state) {
+    (void)state;
+    for (unsigned t = 1; t <= 1000; t++) {
+        const unsigned n0 = count_tx(ID_STATUS0), n1 = count_tx(ID_STATUS1);
+        tick(1);
+        assert_int_equal(count_tx(ID_STATUS0) - n0, t % 10u == 0u);
+        assert_int_equal(count_tx(ID_STATUS1) - n1, t % 100u == 0u);
+    }
+    assert_int_equal(count_tx(ID_STATUS0), 100);
+    assert_int_equal(count_tx(ID_STATUS1), 10);
+    assert_int_equal(count_tx(ID_IDENTITY), 0);
+    for (unsigned i = 0; i < hal_mock.n_tx; i++) {
+        assert_int_equal(hal_mock.tx[i].frame.dlc, 8);
+    }
+}
+
+static void test_status_periods_configured(void **state) {
+    (void)state;
+    app_start(3, 0, 7, 33);
+    tick(231);
+    assert_int_equal(count_tx(ID_STATUS0 | 3u), 33);
+    assert_int_equal(count_tx(ID_STATUS1 | 3u), 7);
+    assert_int_equal(hal_mock.tx[0].frame.id, ID_STATUS0 | 3u);
+    assert_int_equal(hal_mock.tx[0].clock_us, 7000u);
+    assert_int_equal(count_tx(ID_STATUS0), 0); /* nothing for device 0 */
+}
+
+static void test_status_contents(void **state) {
+    (void)state;
+    plant p = {0};
+    hal_mock.battery_mv = 12345;
+    enable(250.0f);
+    run_plant(&p, 250.0f, 137);
+    tick(10 - tel().ticks % 10u); /* land on a status 0 tick */
+    const fw_telemetry x = tel();
+    const hal_can_frame *s0 = last_tx(ID_STATUS0);
+    assert_non_null(s0);
+    assert_near(bits2f(le32(&s0->data[0])), x.xhat, 1e-4 * fabs((double)x.xhat) + 1e-3);
+    assert_int_equal(le16s(&s0->data[4]), (int)lround((double)x.u * 1000.0));
+    assert_int_equal(s0->data[6], ST_ENABLED);
+    assert_int_equal(s0->data[7], 0);
+    tick(100 - tel().ticks % 100u);
+    const fw_telemetry y = tel();
+    const hal_can_frame *s1 = last_tx(ID_STATUS1);
+    assert_non_null(s1);
+    assert_int_equal(le16s(&s1->data[0]), (int)lround((double)y.y * 10.0));
+    assert_int_equal(le16s(&s1->data[2]), 2500);
+    assert_int_equal(s1->data[4], 123);
+    assert_int_equal(s1->data[5], 0);
+    assert_int_equal(s1->data[6], 0);
+    assert_int_equal(s1->data[7], 0);
+    /* a fault shows in status 0 with its state; counters wrap modulo 256 */
+    hal_mock.battery_mv = 2000;
+    for (unsigned i = 0; i < 300; i++) {
+        rx(ID_SETPOINT | 4u, 4, NULL);
+        if (i % 16u == 15u) {
+            tick(1);
+        }
+    }
+    tick(100 - tel().ticks % 100u);
+    s0 = last_tx(ID_STATUS0);
+    s1 = last_tx(ID_STATUS1);
+    assert_int_equal(s0->data[6], ST_FAULT);
+    assert_int_equal(s0->data[7] & F_LATCHED_TEST, F_BATTERY);
+    assert_int_equal(le16s(&s0->data[4]), 0);
+    assert_int_equal(tel().rejected_frames, 300);
+    assert_int_equal(s1->data[5], 300 % 256);
+    assert_int_equal(s1->data[4], 20);
+}
+
+static void test_status_negative_and_saturated(void **state) {
+    (void)state;
+    enable(-1000.0f > -G.r_max ? -1000.0f : -G.r_max * 0.9f);
+    tick(100 - tel().ticks % 100u);
+    const hal_can_frame *s1 = last_tx(ID_STATUS1);
+    assert_int_equal(le16s(&s1->data[2]), (int)lround((double)tel().r * 10.0));
+    assert_true(le16s(&s1->data[2]) < 0);
+    hal_mock.battery_mv = 30000; /* 30 V saturates the 0.1 V byte at 25.5 V */
+    tick(100);
+    s1 = last_tx(ID_STATUS1);
+    assert_int_equal(s1->data[4], 255);
+}
+
+static void test_identity_on_request(void **state) {
+    (void)state;
+    app_start(7, 0, 0, 0);
+    tick(3);
+    assert_int_equal(count_tx(ID_IDENTITY | 7u), 0);
+    rx(ID_IDENTITY_REQ | 7u, 0, NULL);
+    tick(1);
+    assert_int_equal(count_tx(ID_IDENTITY | 7u), 1);
+    const hal_can_frame *f = last_tx(ID_IDENTITY | 7u);
+    assert_int_equal(f->dlc, 8);
+    assert_int_equal(f->data[0], 1);         /* major */
+    assert_int_equal(f->data[1] & 0x7Fu, 0); /* minor */
+    assert_int_equal(f->data[1] >> 7, FW_TEST_IMPL_FIXED);
+    assert_int_equal(f->data[2] | f->data[3] << 8, FW_CONTROL_HZ);
+    assert_int_equal(le32(&f->data[4]), (uint32_t)FW_GAINS_HASH);
+    tick(50);
+    assert_int_equal(count_tx(ID_IDENTITY | 7u), 1); /* once per request */
+}
+
+static void test_telemetry_battery_and_u_zero_when_disabled(void **state) {
+    (void)state;
+    hal_mock.battery_mv = 11800;
+    hal_mock.encoder_count = 0;
+    tick(3 * STEP);
+    fw_telemetry x = tel();
+    assert_near(x.battery_v, 11.8, 1e-4);
+    assert_near(x.u, 0.0, 0.0);
+    assert_int_equal(x.state, ST_DISABLED);
+    /* the estimator keeps running while disabled */
+    for (unsigned k = 0; k < 200; k++) {
+        hal_mock.encoder_count += (int32_t)(100.0 / (double)G.enc_vel / (double)STEP + 0.5);
+        tick(1);
+    }
+    x = tel();
+    assert_true(x.xhat > 50.0f);
+    assert_false(hal_mock.motor_enabled);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_init_filters_watchdog_motor, setup),
+        cmocka_unit_test_setup(test_init_rejects_bad_config, setup),
+        cmocka_unit_test_setup(test_schedule_control_every_step, setup),
+        cmocka_unit_test_setup(test_schedule_duty_changes_only_on_steps, setup),
+        cmocka_unit_test_setup(test_velocity_from_counts_over_period, setup),
+        cmocka_unit_test_setup(test_enable_requires_everything, setup),
+        cmocka_unit_test_setup(test_sign_of_output, setup),
+        cmocka_unit_test_setup(test_heartbeat_loss_timing, setup),
+        cmocka_unit_test_setup(test_heartbeat_disabled_flag_disables_next_tick, setup),
+        cmocka_unit_test_setup(test_setpoint_timeout_default_100ms, setup),
+        cmocka_unit_test_setup(test_setpoint_timeout_configured, setup),
+        cmocka_unit_test_setup(test_broadcast_disable_next_tick, setup),
+        cmocka_unit_test_setup(test_disable_command_latches_until_clear, setup),
+        cmocka_unit_test_setup(test_battery_fault_latches, setup),
+        cmocka_unit_test_setup(test_encoder_fault_read_error, setup),
+        cmocka_unit_test_setup(test_encoder_fault_implausible_velocity, setup),
+        cmocka_unit_test_setup(test_overrun_pending_tick, setup),
+        cmocka_unit_test_setup(test_overrun_reentry, setup),
+        cmocka_unit_test_setup(test_reenable_from_estimate, setup),
+        cmocka_unit_test_setup(test_bad_frames_rejected, setup),
+        cmocka_unit_test_setup(test_setpoint_range_edges, setup),
+        cmocka_unit_test_setup(test_bad_heartbeat_does_not_refresh, setup),
+        cmocka_unit_test_setup(test_ring_overflow_counted, setup),
+        cmocka_unit_test_setup(test_ring_full_disable_still_applies, setup),
+        cmocka_unit_test_setup(test_status_periods_default, setup),
+        cmocka_unit_test_setup(test_status_periods_configured, setup),
+        cmocka_unit_test_setup(test_status_contents, setup),
+        cmocka_unit_test_setup(test_status_negative_and_saturated, setup),
+        cmocka_unit_test_setup(test_identity_on_request, setup),
+        cmocka_unit_test_setup(test_telemetry_battery_and_u_zero_when_disabled, setup),
+    };
+    return cmocka_run_group_tests_name(FW_TEST_VARIANT_NAME, tests, NULL, NULL);
+}
