@@ -29,3 +29,30 @@ CTL_REPLAY_SAN := $(BUILD)/tests/control/flywheel-replay-san
 $(CTL_REPLAY_SAN): tools/flywheel-replay/flywheel_replay.cpp $(CTL_SAN_OBJS) $(FW_CONTROL_HDRS)
 	@mkdir -p $(@D)
 	$(CXX) $(HOST_CXXFLAGS) $(SAN) -Ifirmware/control $< $(CTL_SAN_OBJS) -o $@
+
+# ---- test-control: cmocka under ASan + UBSan, and the replay's input checks (sanitized) ----
+CTL_TEST_DIR := $(BUILD)/tests/control
+CTL_TEST_CFLAGS := $(HOST_CFLAGS) $(SAN) -D_DEFAULT_SOURCE -Ifirmware/control -I$(BUILD)
+CTL_TESTS := $(CTL_TEST_DIR)/test_q_primitives $(CTL_TEST_DIR)/test_control
+
+$(CTL_TEST_DIR)/test_q_primitives: tests/control/test_q_primitives.c $(FW_CONTROL_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(CTL_TEST_CFLAGS) $< -lcmocka -lm -o $@
+
+$(CTL_TEST_DIR)/test_control: tests/control/test_control.c $(CTL_SAN_OBJS) $(GAINS_H)
+	@mkdir -p $(@D)
+	$(CC) $(CTL_TEST_CFLAGS) $< $(CTL_SAN_OBJS) -lcmocka -lm -o $@
+
+TEST_SUITES += test-control
+.PHONY: test-control
+test-control: $(CTL_TESTS) $(CTL_REPLAY_SAN) $(GAINGEN)
+	@set -e; for t in $(CTL_TESTS); do echo "-- $$t"; $$t; done
+	GAINGEN=$(GAINGEN) REPLAY=$(CTL_REPLAY_SAN) CTL_WORK=$(CTL_TEST_DIR)/py-san \
+	    $(PY) -m pytest -q -p no:cacheprovider tests/control/test_replay_cli.py
+
+# ---- test-control-wpilib: replay vs robotpy-wpimath LinearSystemLoop, gains from gaingen ----
+TEST_SUITES += test-control-wpilib
+.PHONY: test-control-wpilib
+test-control-wpilib: $(HOST_BIN)/flywheel-replay $(GAINGEN)
+	GAINGEN=$(GAINGEN) REPLAY=$(HOST_BIN)/flywheel-replay CTL_WORK=$(CTL_TEST_DIR)/py \
+	    $(PY) -m pytest -q -p no:cacheprovider tests/control

@@ -76,8 +76,8 @@ static int64_t fw_turns_centered(uint64_t turns, int neg) {
 /*
  * Float: |angle| < pi is returned as is (exact). NaN and +-inf give NaN. Otherwise the
  * exact remainder is rounded to float (error <= about 1 ulp of pi, 4e-7 rad) and kept
- * inside [-pi, pi): a result that rounds onto float(pi) > pi is reported as the largest
- * float below pi, negated (the same point on the circle to within one ulp).
+ * inside [-pi, pi): a result that rounds onto +-float(pi) (|float(pi)| > pi) is reported
+ * as +-(largest float below pi), the nearest float inside.
  */
 float fw_angle_modulus_f32(float angle) {
     uint32_t bits;
@@ -93,11 +93,14 @@ float fw_angle_modulus_f32(float angle) {
     const int e = (int)biased - 150;
     const int64_t t = fw_turns_centered(fw_turns_q64(m, e), (bits >> 31) != 0u);
     /* 2 pi / 2^64 = pi * 2^-63 */
-    float out = (float)t * 0x1.921fb6p-62f;
+    /* The exact remainder is in [-pi, pi); rounding may push it onto +-float(pi), which
+     * is outside. The nearest float inside is then +-FW_ANGLE_F32_BELOW_PI itself. */
+    const float out = (float)t * 0x1.921fb6p-62f;
     if (out > FW_ANGLE_F32_BELOW_PI) {
-        out = -FW_ANGLE_F32_BELOW_PI;
-    } else if (out < -FW_ANGLE_F32_BELOW_PI) {
-        out = -FW_ANGLE_F32_BELOW_PI;
+        return FW_ANGLE_F32_BELOW_PI;
+    }
+    if (out < -FW_ANGLE_F32_BELOW_PI) {
+        return -FW_ANGLE_F32_BELOW_PI;
     }
     return out;
 }
@@ -109,8 +112,8 @@ float fw_angle_modulus_f32(float angle) {
  *   frac >= 30: every int32 is within +-2 rad, returned unchanged. |angle| <= P: unchanged.
  *   Otherwise the exact remainder (turns in Q0.64, see fw_turns_q64) is scaled by
  *   round(2 pi 2^61) in a 128-bit product and rounded half away from zero on its
- *   magnitude: error <= 1/2 LSB + 2^-30 LSB. A result of +-(P+1) (within 1/2 LSB of pi,
- *   which is -pi on the circle) is reported as -P. No overflow: |t| <= 2^63,
+ *   magnitude: error <= 1/2 LSB + 2^-30 LSB. A result that rounds to +-(P+1) is reported
+ *   as +-P (error < 1 LSB, still the nearest point inside the range). No overflow: |t| <= 2^63,
  *   2 pi 2^61 < 2^64, and the shifted result <= 2^31.
  */
 int32_t fw_angle_modulus_q(int32_t angle, uint8_t frac) {
@@ -131,9 +134,14 @@ int32_t fw_angle_modulus_q(int32_t angle, uint8_t frac) {
      * rounding bit, which sits at 2^(124 - frac), i.e. bit (60 - frac) of hi. */
     const unsigned sh = 61u - frac; /* shift of hi: 125 - frac - 64, in [32, 61] */
     const uint64_t r = (hi + ((uint64_t)1 << (sh - 1u))) >> sh; /* lo only below 1/2 LSB */
-    int64_t out = t < 0 ? -(int64_t)r : (int64_t)r;
-    if (out > p || out < -p) {
-        out = -p;
+    /* exact value v in [-pi 2^frac, pi 2^frac): if it rounded to +-(P+1), +-P is the
+     * nearest representable point of the circle (closer than the other side's -+P) */
+    const int64_t out = t < 0 ? -(int64_t)r : (int64_t)r;
+    if (out > p) {
+        return (int32_t)p;
+    }
+    if (out < -p) {
+        return (int32_t)-p;
     }
     return (int32_t)out;
 }

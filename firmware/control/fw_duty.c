@@ -8,6 +8,8 @@
  * nothing here divides by zero. A float command that is NaN or infinite is treated the
  * same way (duty 0, fault): it means the computation upstream is broken.
  */
+#include <float.h>
+
 #include "fw_loop.h"
 
 #define FW_DUTY_Q15_MAX    32767
@@ -20,7 +22,7 @@ static int fw_battery_ok(uint32_t battery_mv) {
 fw_duty_status fw_duty_f32(float volts, uint32_t battery_mv, int32_t *duty_q15) {
     *duty_q15 = 0;
     /* NaN fails every comparison, so both bounds are written as "inside". */
-    if (!fw_battery_ok(battery_mv) || !(volts <= 3.0e38f && volts >= -3.0e38f)) {
+    if (!fw_battery_ok(battery_mv) || !(volts <= FLT_MAX && volts >= -FLT_MAX)) {
         return FW_DUTY_BATTERY_FAULT;
     }
     /* 32767000 and battery_mv are exact in float; two roundings, relative error 1.2e-7,

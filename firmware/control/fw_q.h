@@ -51,14 +51,14 @@ static inline uint64_t fw_q_mag64(int64_t v) {
  * Scaling and overflow: v any int64; result magnitude <= 2^(63-shift) + 1.
  * The magnitude is rounded (add 2^(shift-1), shift right) then the sign is put back,
  * so ties go away from zero and -x rounds to exactly -(x rounded). shift 0 returns v.
- * shift >= 64 returns 0 (|v| / 2^64 <= 1/2; the single tie, v = INT64_MIN, gives 0 too).
+ * shift >= 64: |v| / 2^64 <= 1/2, so 0, except the single tie v = INT64_MIN at shift 64.
  */
 static inline int64_t fw_q_rshift_round(int64_t v, unsigned shift) {
     if (shift == 0u) {
         return v;
     }
     if (shift >= 64u) {
-        return 0;
+        return (shift == 64u && v == INT64_MIN) ? -1 : 0;
     }
     const uint64_t mag = fw_q_mag64(v); /* <= 2^63 */
     /* <= 2^63 + 2^62 < 2^64: no wrap. Result <= 2^62 + 1/2 rounded: fits int64. */

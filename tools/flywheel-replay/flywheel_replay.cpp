@@ -1,7 +1,9 @@
 // flywheel-replay - runs the firmware's control step (firmware/control, the very same
 // sources the target compiles) over a CSV of references and measurements.
 //
-//   flywheel-replay --gains G.json --impl float|fixed [--rate HZ]  < r,y CSV  > u,xhat CSV
+//   flywheel-replay --gains G.json --impl float|fixed [--rate HZ] [--x0 RAD_S]
+//                                                          < r,y CSV  > u,xhat CSV
+// --x0: start as after LinearSystemLoop.reset(x0) (default 0, as a new loop).
 //
 // Input: header `r,y`, then one row per control step (rad/s). Output: header `u,xhat`,
 // per row the clamped voltage that step applied and xhat after predict, `%.9g`.
@@ -37,7 +39,8 @@ struct Fail {
     throw Fail{m};
 }
 
-const char k_usage[] = "usage: flywheel-replay --gains G.json --impl float|fixed [--rate HZ]\n"
+const char k_usage[] = "usage: flywheel-replay --gains G.json --impl float|fixed [--rate HZ] "
+                       "[--x0 RAD_S]\n"
                        "  stdin: CSV header r,y (rad/s); stdout: CSV header u,xhat (V, rad/s)\n";
 
 const json &member(const json &obj, const std::string &key, const std::string &where) {
@@ -163,7 +166,8 @@ int32_t to_raw(double v, unsigned frac) {
 
 // Strict field: the whole text is one finite decimal number.
 double field(const std::string &s, const char *name, long line) {
-    const std::string where = "stdin:" + std::to_string(line) + ": " + name;
+    const std::string where =
+        line > 0 ? "stdin:" + std::to_string(line) + ": " + name : std::string(name);
     if (s.empty()) {
         fail(where + ": empty field");
     }
@@ -183,7 +187,7 @@ double field(const std::string &s, const char *name, long line) {
 }
 
 int run(int argc, char **argv) {
-    std::string gains_path, impl, rate;
+    std::string gains_path, impl, rate, x0_text;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         if (a == "--help" || a == "-h") {
@@ -193,6 +197,7 @@ int run(int argc, char **argv) {
         std::string *dst = a == "--gains"  ? &gains_path
                            : a == "--impl" ? &impl
                            : a == "--rate" ? &rate
+                           : a == "--x0"   ? &x0_text
                                            : nullptr;
         if (!dst) {
             fail(a + ": unknown argument\n" + k_usage);
@@ -260,8 +265,15 @@ int run(int argc, char **argv) {
     }
     fw_loop_f32 lf;
     fw_loop_q lq;
-    fw_loop_f32_reset(&lf, 0.0f);
-    fw_loop_q_reset(&lq, 0);
+    double x0 = 0.0;
+    if (!x0_text.empty()) {
+        x0 = field(x0_text, "--x0", 0);
+        if (std::fabs(x0) > 3.0e38) {
+            fail("--x0: " + x0_text + " out of float range (|v| <= 3e38)");
+        }
+    }
+    fw_loop_f32_reset(&lf, static_cast<float>(x0));
+    fw_loop_q_reset(&lq, fixed ? to_raw(x0, gq.vel_frac) : 0);
 
     std::string line;
     long n = 0;

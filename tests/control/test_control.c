@@ -1,0 +1,478 @@
+/*
+ * test_control.c - the fixed-point loop at its edges, no limit cycle, the float loop's
+ * reset/NaN/observe behaviour, battery compensation and angle modulus, each against a
+ * long double reference computed here from the documented formulas.
+ * Gains: the product's, from the generated header (make gains). Built with ASan + UBSan,
+ * no recovery: an overflow, a bad shift or a bad conversion aborts the test.
+ */
+#include <float.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fw_loop.h"
+#include "gen/fw_gains.h"
+
+typedef long double ld;
+
+static const fw_gains_q GQ50 = FW_GAINS_Q_50HZ_INIT;
+static const fw_gains_q GQ1K = FW_GAINS_Q_1000HZ_INIT;
+static const fw_gains_f32 GF50 = FW_GAINS_F32_50HZ_INIT;
+static const fw_gains_f32 GF1K = FW_GAINS_F32_1000HZ_INIT;
+
+static ld coef(fw_qcoef c) {
+    return ldexpl((ld)c.mul, -(int)c.shift);
+}
+
+static ld sat32l(ld v) {
+    return v > INT32_MAX ? (ld)INT32_MAX : v < INT32_MIN ? (ld)INT32_MIN : v;
+}
+
+static int32_t raw_of(double v, unsigned frac) {
+    return (int32_t)sat32l(roundl(ldexpl((ld)v, (int)frac)));
+}
+
+/* ---------------------------------------------------------------- fixed loop edges */
+
+/* One step checked against real arithmetic with the documented saturation points:
+ * differences saturate to int32, u clamps to +-u_max, xhat saturates to int32. */
+static void step_checked(fw_loop_q *l, const fw_gains_q *g, int32_t r, int32_t y) {
+    const fw_loop_q before = *l;
+    const int32_t u = fw_loop_q_step(l, g, r, y);
+    const ld e = sat32l((ld)y - before.xhat);
+    const ld xc = sat32l(roundl(before.xhat + coef(g->kalman_k) * e));
+    const ld ed = sat32l((ld)r - xc);
+    ld uw = coef(g->lqr_k) * ed + coef(g->ff_r) * r - coef(g->ff_rprev) * before.r_prev;
+    uw = uw > g->u_max ? (ld)g->u_max : uw < -g->u_max ? -(ld)g->u_max : uw;
+    const ld xw = sat32l(coef(g->ad) * xc + coef(g->bd) * u);
+    if (fabsl(u - uw) > 2.0L || fabsl(l->xhat - xw) > 1.0L || l->u != u || l->r_prev != r) {
+        fail_msg("step(xhat=%d r_prev=%d; r=%d y=%d): u=%d xhat=%d, want u~%.1Lf xhat~%.1Lf",
+                 before.xhat, before.r_prev, r, y, u, l->xhat, uw, xw);
+    }
+    assert_true(u >= -g->u_max && u <= g->u_max);
+}
+
+static void run_pattern(const fw_gains_q *g, const int32_t *rs, const int32_t *ys, size_t n,
+                        size_t steps) {
+    fw_loop_q l;
+    fw_loop_q_reset(&l, 0);
+    for (size_t k = 0; k < steps; k++) {
+        step_checked(&l, g, rs[k % n], ys[(k / n + k) % n]);
+    }
+}
+
+static void test_q_extremes_saturate(void **state) {
+    (void)state;
+    const fw_gains_q *gs[] = {&GQ50, &GQ1K};
+    for (size_t i = 0; i < 2; i++) {
+        const fw_gains_q *g = gs[i];
+        const int32_t big = raw_of(1e6, g->vel_frac); /* +-1e6 rad/s, converted */
+        assert_int_equal(big, INT32_MAX);
+        const int32_t v[] = {
+            INT32_MIN,     INT32_MAX,    0, -1, 1, g->r_max, -g->r_max, raw_of(-1e6, g->vel_frac),
+            INT32_MIN + 1, INT32_MAX - 1};
+        const size_t n = sizeof v / sizeof v[0];
+        run_pattern(g, v, v, n, 20000);
+        /* alternating extremes every step, and in blocks */
+        const int32_t alt[] = {INT32_MAX, INT32_MIN};
+        run_pattern(g, alt, alt, 2, 5000);
+        const int32_t alt_r[] = {INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, 0};
+        run_pattern(g, alt_r, v, 5, 5000);
+
+        /* the sign survives: far above -> +u_max, far below -> -u_max, never wrapped */
+        fw_loop_q l;
+        fw_loop_q_reset(&l, 0);
+        for (int k = 0; k < 2000; k++) {
+            assert_int_equal(fw_loop_q_step(&l, g, INT32_MAX, INT32_MIN), g->u_max);
+        }
+        fw_loop_q_reset(&l, INT32_MAX);
+        for (int k = 0; k < 2000; k++) {
+            assert_int_equal(fw_loop_q_step(&l, g, INT32_MIN, INT32_MAX), -g->u_max);
+        }
+        fw_loop_q_reset(&l, 0);
+        for (int k = 0; k < 2000; k++) {
+            assert_int_equal(fw_loop_q_step(&l, g, INT32_MAX, INT32_MAX), g->u_max);
+            assert_true(l.xhat > 0); /* driven up, saturating: a wrap would go negative */
+        }
+    }
+}
+
+static void test_q_worst_case_gains_no_ub(void **state) {
+    (void)state;
+    /* gains no generator would emit: the largest multipliers, shifts 0 and 1 */
+    const int32_t muls[] = {INT32_MIN, -INT32_MAX, INT32_MAX, 0};
+    const int32_t v[] = {INT32_MIN, INT32_MAX, 0, -1, 1};
+    for (size_t a = 0; a < 4; a++) {
+        for (uint8_t sh = 0; sh <= 1; sh++) {
+            const fw_qcoef c = {muls[a], sh};
+            const fw_qcoef d = {muls[(a + 1) % 4], sh};
+            const fw_gains_q g = {.vel_frac = 0,
+                                  .volt_frac = 0,
+                                  .u_max = INT32_MAX,
+                                  .r_max = INT32_MAX,
+                                  .ad = c,
+                                  .bd = d,
+                                  .kalman_k = c,
+                                  .lqr_k = d,
+                                  .ff_r = c,
+                                  .ff_rprev = d,
+                                  .enc_vel = c};
+            fw_loop_q l;
+            fw_loop_q_reset(&l, INT32_MIN);
+            for (size_t k = 0; k < 500; k++) {
+                const int32_t u = fw_loop_q_step(&l, &g, v[k % 5], v[(k / 5) % 5]);
+                assert_true(u >= -INT32_MAX);
+                fw_loop_q_observe(&l, &g, v[(k / 3) % 5]);
+            }
+            const fw_gains_q neg = {
+                .u_max = -5, .ad = c, .bd = d, .kalman_k = c, .lqr_k = d, .ff_r = c, .ff_rprev = d};
+            assert_int_equal(fw_loop_q_step(&l, &neg, INT32_MAX, INT32_MIN), 0);
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- no limit cycle */
+
+/* y = r (the measurement is exact once the wheel sits at r): u and xhat must become
+ * exactly constant. With the plant in the loop and y = round(x), a plant state sitting on
+ * a rounding edge may legitimately flip y by one LSB: there u may move by a few LSB
+ * (1 LSB = 3e-8 V) but must not oscillate any wider. */
+static void assert_settles(const fw_gains_q *g, int32_t r, int closed_loop) {
+    fw_loop_q l;
+    fw_loop_q_reset(&l, 0);
+    const ld ad = coef(g->ad), bd = coef(g->bd);
+    ld x = 0.0L; /* exact plant, velocity LSBs */
+    int32_t u_last = 0, x_last = 0, u_lo = INT32_MAX, u_hi = INT32_MIN;
+    const int steps = 30000, tail = 3000;
+    for (int k = 0; k < steps; k++) {
+        const int32_t y = closed_loop ? (int32_t)roundl(x) : r;
+        const int32_t u = fw_loop_q_step(&l, g, r, y);
+        x = ad * x + bd * u;
+        if (k > steps - tail) {
+            u_lo = u < u_lo ? u : u_lo;
+            u_hi = u > u_hi ? u : u_hi;
+        }
+        if (closed_loop && k > steps - tail && u_hi - u_lo > 4) {
+            fail_msg("r=%d (plant): u spans %d..%d LSB in the tail", r, u_lo, u_hi);
+        }
+        if (!closed_loop && k > steps - tail && (u != u_last || l.xhat != x_last)) {
+            fail_msg("r=%d (%s): step %d u %d -> %d, xhat %d -> %d: not settled", r,
+                     closed_loop ? "plant" : "y = r", k, u_last, u, x_last, l.xhat);
+        }
+        u_last = u;
+        x_last = l.xhat;
+    }
+}
+
+static void test_q_no_limit_cycle(void **state) {
+    (void)state;
+    const fw_gains_q *gs[] = {&GQ50, &GQ1K};
+    for (size_t i = 0; i < 2; i++) {
+        const int32_t rs[] = {0,
+                              1,
+                              -7,
+                              gs[i]->r_max / 3,
+                              -gs[i]->r_max / 2,
+                              gs[i]->r_max / 7 + 3,
+                              (gs[i]->r_max / 10) * 9};
+        for (size_t j = 0; j < sizeof rs / sizeof rs[0]; j++) {
+            assert_settles(gs[i], rs[j], 0);
+            assert_settles(gs[i], rs[j], 1);
+        }
+    }
+}
+
+static void test_q_reset(void **state) {
+    (void)state;
+    fw_loop_q l = {1, 2, 3};
+    fw_loop_q_reset(&l, -12345);
+    assert_int_equal(l.xhat, -12345);
+    assert_int_equal(l.r_prev, -12345);
+    assert_int_equal(l.u, 0);
+    /* after reset(x0) at r = y = x0 the feedforward alone holds x0: u = (1 - Ad)/Bd x0 */
+    const fw_gains_q *g = &GQ1K;
+    const int32_t x0 = g->r_max / 2;
+    fw_loop_q_reset(&l, x0);
+    const int32_t u = fw_loop_q_step(&l, g, x0, x0);
+    const ld want = (coef(g->ff_r) - coef(g->ff_rprev)) * x0;
+    assert_true(fabsl(u - want) <= 2.0L);
+}
+
+/* ---------------------------------------------------------------- float loop */
+
+static void test_f32_reset_and_hold(void **state) {
+    (void)state;
+    const fw_gains_f32 *gs[] = {&GF50, &GF1K};
+    for (size_t i = 0; i < 2; i++) {
+        const fw_gains_f32 *g = gs[i];
+        fw_loop_f32 l;
+        memset(&l, 0x55, sizeof l);
+        fw_loop_f32_reset(&l, 300.0f);
+        assert_true(l.xhat == 300.0f && l.r_prev == 300.0f && l.u == 0.0f && l.xhat_lo == 0.0f);
+        const float u = fw_loop_f32_step(&l, g, 300.0f, 300.0f);
+        const double want = (1.0 - (double)g->ad) / (double)g->bd * 300.0;
+        assert_true(fabs((double)u - want) < 2e-3);
+        assert_true(fabs((double)l.xhat - 300.0) < 1e-3);
+    }
+}
+
+static void test_f32_without_ad_m1_still_close(void **state) {
+    (void)state;
+    fw_gains_f32 precise = GF1K, plain = GF1K;
+    precise.ad_m1 = (float)((double)GF1K.ad - 1.0);
+    plain.ad_m1 = 0.0f; /* gains without the field: the step falls back to ad - 1 */
+    fw_loop_f32 a, b;
+    fw_loop_f32_reset(&a, 0.0f);
+    fw_loop_f32_reset(&b, 0.0f);
+    for (int k = 0; k < 3000; k++) {
+        const float r = k < 1500 ? 400.0f : 100.0f;
+        const float ua = fw_loop_f32_step(&a, &precise, r, a.xhat);
+        const float ub = fw_loop_f32_step(&b, &plain, r, b.xhat);
+        assert_true(fabsf(ua - ub) < 1e-2f);
+    }
+}
+
+static void test_f32_nan_and_inf_never_reach_the_motor(void **state) {
+    (void)state;
+    const float bad[] = {NAN, -NAN, INFINITY, -INFINITY, FLT_MAX, -FLT_MAX};
+    for (size_t i = 0; i < 6; i++) {
+        for (int which = 0; which < 2; which++) {
+            fw_loop_f32 l;
+            fw_loop_f32_reset(&l, 0.0f);
+            for (int k = 0; k < 5; k++) {
+                const float u =
+                    fw_loop_f32_step(&l, &GF50, which ? bad[i] : 100.0f, which ? 0.0f : bad[i]);
+                assert_true(u >= -GF50.u_max && u <= GF50.u_max); /* false for NaN */
+            }
+        }
+    }
+}
+
+static void test_f32_observe(void **state) {
+    (void)state;
+    fw_loop_f32 l;
+    fw_loop_f32_reset(&l, 0.0f);
+    double x = 0.0;
+    const double k = GF50.kalman_k, ad = GF50.ad;
+    for (int i = 0; i < 50; i++) {
+        fw_loop_f32_observe(&l, &GF50, 200.0f);
+        x = ad * (x + k * (200.0 - x));
+        assert_true(fabs((double)l.xhat + (double)l.xhat_lo - x) < 1e-3);
+        assert_true(l.u == 0.0f && l.r_prev == l.xhat);
+    }
+}
+
+/* ---------------------------------------------------------------- battery compensation */
+
+static ld duty_ref(ld volts, uint32_t mv) {
+    ld d = roundl(volts * 32767.0L * 1000.0L / (ld)mv);
+    return d > 32767.0L ? 32767.0L : d < -32767.0L ? -32767.0L : d;
+}
+
+static const uint32_t BAD_MV[] = {
+    0u,     1u,          4499u,      30001u,
+    65535u, 0x80000000u, UINT32_MAX, (uint32_t)-12000}; /* a negative reading, wrapped */
+static const uint32_t GOOD_MV[] = {4500u, 4501u, 7000u, 11999u, 12000u, 12600u, 24000u, 30000u};
+
+static void test_duty_battery_faults(void **state) {
+    (void)state;
+    for (size_t i = 0; i < sizeof BAD_MV / sizeof BAD_MV[0]; i++) {
+        int32_t d = 123;
+        assert_int_equal(fw_duty_f32(6.0f, BAD_MV[i], &d), FW_DUTY_BATTERY_FAULT);
+        assert_int_equal(d, 0);
+        d = 123;
+        assert_int_equal(fw_duty_q(6 << 25, 25, BAD_MV[i], &d), FW_DUTY_BATTERY_FAULT);
+        assert_int_equal(d, 0);
+    }
+    /* a NaN or infinite command is no duty either */
+    const float bad[] = {NAN, -NAN, INFINITY, -INFINITY};
+    for (size_t i = 0; i < 4; i++) {
+        int32_t d = 123;
+        assert_int_equal(fw_duty_f32(bad[i], 12000u, &d), FW_DUTY_BATTERY_FAULT);
+        assert_int_equal(d, 0);
+    }
+}
+
+static void test_duty_against_reference(void **state) {
+    (void)state;
+    for (size_t i = 0; i < sizeof GOOD_MV / sizeof GOOD_MV[0]; i++) {
+        const uint32_t mv = GOOD_MV[i];
+        for (int k = -4000; k <= 4000; k++) {
+            const float v = (float)k * 0.01f; /* -40 .. 40 V: saturates both ways */
+            int32_t d;
+            assert_int_equal(fw_duty_f32(v, mv, &d), FW_DUTY_OK);
+            const ld want = duty_ref((ld)v, mv);
+            if (fabsl(d - want) > 1.0L) { /* float: within one LSB (ties may differ) */
+                fail_msg("f32 %.4f V at %u mV: %d, want %.0Lf", (double)v, mv, d, want);
+            }
+            for (uint8_t f = 0; f <= 31; f += 1) {
+                const int32_t raw = raw_of((double)v, f);
+                assert_int_equal(fw_duty_q(raw, f, mv, &d), FW_DUTY_OK);
+                const ld wq = duty_ref(ldexpl((ld)raw, -(int)f), mv);
+                if (d != (int32_t)wq) { /* fixed: exact */
+                    fail_msg("q %d >> %u at %u mV: %d, want %.0Lf", raw, f, mv, d, wq);
+                }
+            }
+        }
+        int32_t d;
+        const int32_t ext[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX};
+        for (size_t j = 0; j < 6; j++) {
+            for (unsigned f = 0; f <= 255; f++) {
+                assert_int_equal(fw_duty_q(ext[j], (uint8_t)f, mv, &d), FW_DUTY_OK);
+                const ld wq = duty_ref(ldexpl((ld)ext[j], -(int)f), mv);
+                assert_int_equal(d, (int32_t)wq);
+            }
+        }
+        assert_int_equal(fw_duty_f32(FLT_MAX, mv, &d), FW_DUTY_OK);
+        assert_int_equal(d, 32767);
+        assert_int_equal(fw_duty_f32(-FLT_MAX, mv, &d), FW_DUTY_OK);
+        assert_int_equal(d, -32767);
+    }
+}
+
+/* ---------------------------------------------------------------- angle modulus */
+
+/* exact remainder of x against 2 pi to long double precision; valid while
+ * |x| * 2^-63 is negligible against the tolerance (|x| <= 1e12 here) */
+static ld wrap_ref(ld x) {
+    const ld two_pi = 6.283185307179586476925286766559L;
+    ld r = fmodl(x, two_pi);
+    if (r >= two_pi / 2.0L) {
+        r -= two_pi;
+    } else if (r < -two_pi / 2.0L) {
+        r += two_pi;
+    }
+    return r;
+}
+
+static ld circ_dist(ld a, ld b) {
+    return fabsl(wrap_ref(a - b));
+}
+
+static void check_f32(float x) {
+    const float got = fw_angle_modulus_f32(x);
+    if (!(got >= -(float)M_PI && got < (float)M_PI) || got > 3.14159250f) {
+        fail_msg("angle_f32(%.9g) = %.9g outside [-pi, pi)", (double)x, (double)got);
+    }
+    if (fabsf(x) <= 1e12f) {
+        /* the same point of the circle: within 1 ulp of pi plus the input's rounding */
+        const ld d = circ_dist((ld)got, (ld)x);
+        if (d > 5e-7L) {
+            fail_msg("angle_f32(%.9g) = %.9g, want %.9Lg", (double)x, (double)got, wrap_ref((ld)x));
+        }
+    }
+}
+
+static void test_angle_f32(void **state) {
+    (void)state;
+    const float pi_f = (float)M_PI;                                /* 3.14159274 > pi */
+    assert_true(fw_angle_modulus_f32(3.14159250f) == 3.14159250f); /* below pi: unchanged */
+    assert_true(fw_angle_modulus_f32(-3.14159250f) == -3.14159250f);
+    assert_true(fw_angle_modulus_f32(0.0f) == 0.0f && fw_angle_modulus_f32(1.0f) == 1.0f);
+    assert_true(fw_angle_modulus_f32(pi_f) < 0.0f);   /* just above pi wraps to near -pi */
+    assert_true(fw_angle_modulus_f32(-pi_f) > -pi_f); /* -pi_f < -pi: wraps into range */
+    check_f32(pi_f);
+    check_f32(-pi_f);
+    for (int k = -1000; k <= 1000; k++) {
+        const float x = (float)(2.0 * M_PI * k); /* multiples of 2 pi */
+        check_f32(x);
+        check_f32(nextafterf(x, INFINITY));
+        check_f32(nextafterf(x, -INFINITY));
+        check_f32((float)(M_PI * (2 * k + 1))); /* odd multiples of pi */
+        check_f32(x + 1.0f);
+    }
+    for (float x = 1e-30f; x < 1e12f; x *= 1.37f) {
+        check_f32(x);
+        check_f32(-x);
+    }
+    const float huge[] = {1e20f,    -1e20f,      1e30f,   3.0e38f,  FLT_MAX,
+                          -FLT_MAX, 16777216.0f, FLT_MIN, -FLT_MIN, 1e-45f};
+    for (size_t i = 0; i < sizeof huge / sizeof huge[0]; i++) {
+        check_f32(huge[i]);
+        /* odd symmetry away from the +-pi seam */
+        const float a = fw_angle_modulus_f32(huge[i]), b = fw_angle_modulus_f32(-huge[i]);
+        if (fabsf(a) < 3.1415f) {
+            assert_true(a == -b);
+        }
+    }
+    assert_true(isnan(fw_angle_modulus_f32(NAN)));
+    assert_true(isnan(fw_angle_modulus_f32(INFINITY)));
+    assert_true(isnan(fw_angle_modulus_f32(-INFINITY)));
+}
+
+static void check_q(int32_t a, uint8_t frac) {
+    const int32_t got = fw_angle_modulus_q(a, frac);
+    const ld lsb = ldexpl(1.0L, -(int)frac);
+    const ld pi = 3.141592653589793238462643383279L;
+    if (!((ld)got * lsb >= -pi && (ld)got * lsb < pi)) {
+        fail_msg("angle_q(%d, %u) = %d outside [-pi, pi)", a, frac, got);
+    }
+    const ld d = circ_dist((ld)got * lsb, (ld)a * lsb);
+    if (d > lsb * 1.0001L) { /* half an LSB of rounding, half of the +-pi seam */
+        fail_msg("angle_q(%d, %u) = %d, want %.3Lf", a, frac, got, wrap_ref((ld)a * lsb) / lsb);
+    }
+}
+
+static void test_angle_q(void **state) {
+    (void)state;
+    for (unsigned f = 0; f <= 31; f++) {
+        const uint8_t fr = (uint8_t)f;
+        const ld one = ldexpl(1.0L, (int)f);
+        const int32_t p =
+            f < 31 ? (int32_t)fminl(floorl(3.141592653589793238L * one), INT32_MAX) : INT32_MAX;
+        const int32_t e[] = {INT32_MIN, INT32_MIN + 1, INT32_MAX, INT32_MAX - 1, 0, 1, -1};
+        for (size_t i = 0; i < sizeof e / sizeof e[0]; i++) {
+            check_q(e[i], fr);
+        }
+        for (int32_t d = -3; d <= 3; d++) { /* around +-pi */
+            if ((int64_t)p + d <= INT32_MAX) {
+                check_q(p + d, fr);
+                check_q(-p - d, fr);
+            }
+        }
+        if (f <= 28) {
+            for (int k = -50; k <= 50; k++) { /* multiples of 2 pi */
+                const ld m = roundl(2.0L * 3.141592653589793238L * one * k);
+                if (fabsl(m) < 2147483647.0L) {
+                    check_q((int32_t)m, fr);
+                    check_q((int32_t)m + 1, fr);
+                    check_q((int32_t)m - 1, fr);
+                }
+            }
+        }
+        uint32_t z = 12345u + f;
+        for (int i = 0; i < 20000; i++) {
+            z = z * 1664525u + 1013904223u;
+            check_q((int32_t)z, fr);
+        }
+        if (f >= 30) { /* every int32 is within +-2 rad: identity */
+            assert_int_equal(fw_angle_modulus_q(INT32_MIN, fr), INT32_MIN);
+        }
+    }
+    for (unsigned f = 32; f <= 255; f += 17) {
+        assert_int_equal(fw_angle_modulus_q(INT32_MAX, (uint8_t)f), INT32_MAX);
+    }
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_q_extremes_saturate),
+        cmocka_unit_test(test_q_worst_case_gains_no_ub),
+        cmocka_unit_test(test_q_no_limit_cycle),
+        cmocka_unit_test(test_q_reset),
+        cmocka_unit_test(test_f32_reset_and_hold),
+        cmocka_unit_test(test_f32_without_ad_m1_still_close),
+        cmocka_unit_test(test_f32_nan_and_inf_never_reach_the_motor),
+        cmocka_unit_test(test_f32_observe),
+        cmocka_unit_test(test_duty_battery_faults),
+        cmocka_unit_test(test_duty_against_reference),
+        cmocka_unit_test(test_angle_f32),
+        cmocka_unit_test(test_angle_q),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
