@@ -72,8 +72,9 @@ TEST_SUITES += test-app test-protocol test-fuzz
 test-app: $(APP_TEST_BINS) $(APP_TEST_DIR)/test-f32bits-fixed-50
 	@set -e; for t in $^; do echo "--- $$t"; $$t; done
 
-test-protocol: $(APP_HARNESS_BINS)
-	FW_HARNESS_DIR=$(APP_TEST_DIR) FW_GAINS_H=$(FW_APP_GAINS_H) $(PY) -m pytest -q tests/app
+GAINS_JSON ?= $(GEN)/flywheel.json
+test-protocol: $(APP_HARNESS_BINS) $(GAINS_JSON)
+	FW_HARNESS_DIR=$(APP_TEST_DIR) FW_GAINS_JSON=$(GAINS_JSON) $(PY) -m pytest -q tests/app
 
 # ---- fuzzing (clang, libFuzzer) ----
 FUZZ_CC := clang
