@@ -73,7 +73,7 @@ $(BUILD)/$(1)/flywheel.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
 $(BUILD)/$(1)/fil.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(FIL_TARGET_SRCS)) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
-	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
+	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,--wrap=fw_isr_tick -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
 $(BUILD)/$(1)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(STM32_IO_SRCS) $(BENCH_DIR)/bench_main.c $(BENCH_DIR)/bench_can_ram.c $(STM32_TEST_DIR)/stm32_semihost.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
