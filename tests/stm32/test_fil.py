@@ -29,7 +29,7 @@ SYSTICK_HZ = {"float": 168_000_000, "fixed": 120_000_000}
 def fil_constants():
     text = open(os.path.join(os.path.dirname(__file__), "fil", "fil.h")).read()
     consts = {}
-    for name, val in re.findall(r"#define (FIL_\w+) ([0-9.]+)[uf]?\b", text):
+    for name, val in re.findall(r"#define (FIL_\w+)\s+([0-9.]+)[uf]?\b", text):
         consts[name] = float(val)
     return consts
 
