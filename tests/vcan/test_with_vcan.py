@@ -149,3 +149,28 @@ def test_vm_that_cannot_boot_fails_clearly():
     assert r.returncode == 125, r.stderr.decode()
     assert "the VM stopped without running the command" in r.stderr.decode()
     assert "VM console" in r.stderr.decode()
+
+
+def test_guest_setup_failure_reported():
+    # lo exists, so "ip link add dev lo type vcan" fails inside the VM's init.
+    r = run([str(WITH_VCAN), "true"], {"WITH_VCAN": "vm", "WITH_VCAN_IFACES": "lo",
+                                        "WITH_VCAN_TIMEOUT": "300"})
+    assert r.returncode == 125, r.stderr.decode()
+    assert "with-vcan: VM setup failed: ip link add dev lo type vcan failed" in r.stderr.decode()
+
+
+def test_missing_module_named(tmp_path):
+    # A kernel lacking a required module: the build stops and names it (no boot at all).
+    cache = REPO / "build" / "tests" / "vcan" / "cache-missing-module"
+    (cache / "deb").mkdir(parents=True, exist_ok=True)
+    for deb in (REPO / "build" / "vm" / "deb").glob("linux-image-*.deb"):
+        link = cache / "deb" / deb.name
+        if not link.exists():
+            os.link(deb, link)
+    mods = tmp_path / "modules.txt"
+    mods.write_text("can\nno_such_module\n")
+    r = run([str(WITH_VCAN), "true"], {"WITH_VCAN": "vm", "WITH_VCAN_CACHE": str(cache),
+                                        "WITH_VCAN_MODULES": str(mods)})
+    assert r.returncode == 125, r.stderr.decode()
+    assert "has no module no_such_module (neither a .ko nor built in)" in r.stderr.decode()
+    assert "cannot prepare the VM" in r.stderr.decode()
