@@ -150,12 +150,12 @@ static void fw_handle_own(const hal_can_frame *f) {
 }
 
 static void fw_handle_frame(const hal_can_frame *f) {
-    if (f->dlc > 8u || (f->id & ~HAL_CAN_EXT_ID_MASK) != 0u) {
-        fw_reject();
+    if (f->id == FW_CAN_BROADCAST_DISABLE_ID) {
+        fw_broadcast_disable(); /* any DLC, even 9..15: never ignore a disable */
         return;
     }
-    if (f->id == FW_CAN_BROADCAST_DISABLE_ID) {
-        fw_broadcast_disable(); /* any DLC: never ignore a disable */
+    if (f->dlc > 8u || (f->id & ~HAL_CAN_EXT_ID_MASK) != 0u) {
+        fw_reject();
         return;
     }
     if (f->id == FW_CAN_HEARTBEAT_ID) {

@@ -472,6 +472,13 @@ static void test_broadcast_disable_next_tick(void **state) {
     rx(0u, 8, d);
     tick(1);
     assert_int_equal(tel().state, ST_DISABLED);
+    /* DLC codes 9..15 are legal on the wire (8 bytes): still a disable */
+    rx_setpoint(200.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    rx(0u, 15, d);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
     assert_int_equal(tel().rejected_frames, 0);
 }
 

@@ -1,0 +1,227 @@
+/*
+ * fuzz_frames.c - libFuzzer harness: arbitrary CAN frames, ticks, encoder, battery,
+ * overruns and re-entry into the real firmware/app over the mock HAL, under ASan+UBSan.
+ *
+ * Besides "no crash, no UB", each input is checked against safety invariants kept by an
+ * independent model here: no output unless ENABLED, never an out-of-range duty, only our
+ * own status/identity frames sent, and never ENABLED with a heartbeat older than 100 ms or
+ * after a broadcast disable with no setpoint since. A violation aborts (a crash for libFuzzer).
+ *
+ * Input: a sequence of records, each an opcode byte and its operands (see fuzz_op).
+ */
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fw_app.h"
+#include "hal_mock.h"
+#include "hal_tick.h"
+
+#define DEV              3u
+#define ID_OWN(cls, idx) (0x02080000u | ((uint32_t)(cls) << 10) | ((uint32_t)(idx) << 6) | DEV)
+#define ID_HEARTBEAT     0x01011840u
+
+typedef struct fuzz_in {
+    const uint8_t *p;
+    size_t n;
+} fuzz_in;
+
+static uint8_t take(fuzz_in *in) {
+    if (in->n == 0) {
+        return 0;
+    }
+    in->n--;
+    return *in->p++;
+}
+
+static uint32_t take32(fuzz_in *in) {
+    uint32_t v = 0;
+    for (unsigned i = 0; i < 4; i++) {
+        v |= (uint32_t)take(in) << (8u * i);
+    }
+    return v;
+}
+
+/* the model */
+static uint32_t ticks_done;
+static uint32_t last_hb_tick; /* tick at which the newest good heartbeat is handled */
+static int have_hb;
+static int bc_pending; /* broadcast disable sent, not yet handled by a tick */
+static int bc_since;   /* broadcast disable handled, no setpoint sent since */
+static unsigned reenter;
+
+static void violation(const char *what) {
+    fprintf(stderr, "fuzz invariant violated after tick %u: %s\n", ticks_done, what);
+    abort();
+}
+
+static void check(void) {
+    fw_telemetry t;
+    fw_app_get_telemetry(&t);
+    if (hal_mock.bad_duty_calls != 0u) {
+        violation("duty out of range");
+    }
+    if (t.state > FW_STATE_FAULT) {
+        violation("state out of range");
+    }
+    if (t.state != FW_STATE_ENABLED && hal_mock_output() != 0) {
+        violation("output while not enabled");
+    }
+    if (t.state != FW_STATE_ENABLED && t.u != 0.0f) {
+        violation("telemetry u nonzero while not enabled");
+    }
+    if (t.state == FW_STATE_ENABLED && (t.faults & 0x07u) != 0u) {
+        violation("enabled with a latched fault");
+    }
+    if (t.state == FW_STATE_ENABLED &&
+        (!have_hb || (int64_t)ticks_done - (int64_t)last_hb_tick >= 100)) {
+        violation("enabled with a stale heartbeat");
+    }
+    if (t.state == FW_STATE_ENABLED && bc_since) {
+        violation("enabled after broadcast disable without a new setpoint");
+    }
+    for (unsigned i = 0; i < hal_mock.n_tx; i++) {
+        const hal_can_frame *f = &hal_mock.tx[i].frame;
+        if (f->dlc != 8u ||
+            (f->id != ID_OWN(2, 0) && f->id != ID_OWN(2, 1) && f->id != ID_OWN(2, 2))) {
+            violation("sent a frame that is not ours");
+        }
+    }
+    hal_mock_clear_tx();
+}
+
+static void reenter_hook(void) {
+    if (reenter > 0u) {
+        reenter--;
+        fw_isr_tick();
+    }
+}
+
+static void send(uint32_t id, uint8_t dlc, const uint8_t *data) {
+    hal_can_frame f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.dlc = dlc;
+    memcpy(f.data, data, 8);
+    if (id == ID_HEARTBEAT && dlc == 8u && (data[4] & 0x12u) == 0x12u) {
+        /* only counts when the ring takes it; a full ring could drop it (model: stale) */
+        have_hb = 1;
+        last_hb_tick = ticks_done + 1u;
+    }
+    if (id == 0u) {
+        bc_pending = 1;
+    }
+    if (id == ID_OWN(1, 0) && dlc == 4u) {
+        bc_pending = 0;
+        bc_since = 0; /* may re-enable (if the firmware accepts it) */
+    }
+    fw_isr_can_rx(&f);
+}
+
+static void fuzz_frame(fuzz_in *in, unsigned copies) {
+    static const uint32_t ids[] = {ID_OWN(1, 0), ID_OWN(1, 1), ID_OWN(1, 2),     ID_HEARTBEAT,
+                                   0u,           ID_OWN(2, 0), ID_OWN(1, 0) ^ 1u};
+    const uint8_t sel = take(in);
+    uint32_t id;
+    if (sel < 7u * 32u) {
+        id = ids[sel % 7u];
+    } else {
+        id = take32(in); /* anything, including IDs wider than 29 bits */
+    }
+    const uint8_t dlc = (uint8_t)(take(in) & 0x0Fu);
+    uint8_t data[8];
+    for (unsigned i = 0; i < 8; i++) {
+        data[i] = take(in);
+    }
+    /* an invalid heartbeat must not count in the model either */
+    for (unsigned c = 0; c < copies; c++) {
+        send(id, dlc, data);
+    }
+}
+
+static void fuzz_tick(unsigned n) {
+    for (unsigned i = 0; i < n; i++) {
+        hal_mock.clock_us += 1000u;
+        fw_isr_tick();
+        ticks_done++;
+        if (bc_pending) {
+            bc_pending = 0;
+            bc_since = 1;
+        }
+        check();
+    }
+}
+
+static void fuzz_op(fuzz_in *in) {
+    const uint8_t op = take(in);
+    switch (op % 9u) {
+    case 0: /* one frame: selector, dlc, 8 data bytes */
+        fuzz_frame(in, 1);
+        break;
+    case 1: /* ticks */
+        fuzz_tick(1u + (take(in) & 0x3Fu));
+        break;
+    case 2: { /* encoder moves by a signed 16-bit amount */
+        const uint16_t d = (uint16_t)(take(in) | (take(in) << 8));
+        const int32_t delta = d >= 32768u ? (int32_t)d - 65536 : (int32_t)d;
+        hal_mock.encoder_count = (int32_t)((uint32_t)hal_mock.encoder_count + (uint32_t)delta);
+        break;
+    }
+    case 3: /* battery */
+        hal_mock.battery_mv = (uint32_t)take(in) * 200u;
+        break;
+    case 4: /* the next tick overruns */
+        hal_mock.tick_pending_once = 1;
+        break;
+    case 5:
+        hal_mock.encoder_fault = (take(in) & 1u) != 0u;
+        break;
+    case 6: /* a burst beyond the ring */
+        fuzz_frame(in, 40);
+        break;
+    case 7: /* the next tick is re-entered once */
+        reenter = 1;
+        break;
+    default: /* a healthy robot: heartbeat + setpoint */
+    {
+        uint8_t hb[8] = {0, 0, 0, 0, 0x12u, 0, 0, 0};
+        uint8_t sp[8] = {0};
+        const uint32_t bits = take32(in);
+        memcpy(sp, &bits, 4);
+        send(ID_HEARTBEAT, 8, hb);
+        send(ID_OWN(1, 0), 4, sp);
+        break;
+    }
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    fuzz_in in = {data, size};
+    hal_mock_reset();
+    hal_mock.on_encoder_read = reenter_hook;
+    ticks_done = 0;
+    have_hb = 0;
+    last_hb_tick = 0;
+    bc_since = 0;
+    bc_pending = 0;
+    reenter = 0;
+    const fw_app_config cfg = {.device_number = DEV};
+    if (fw_app_init(&cfg) != HAL_OK) {
+        violation("init failed");
+    }
+    unsigned ops = 0;
+    while (in.n > 0 && ops++ < 4096u) {
+        fuzz_op(&in);
+        check();
+    }
+    fuzz_tick(101); /* finally: everything times out */
+    fw_telemetry t;
+    fw_app_get_telemetry(&t);
+    if (t.state == FW_STATE_ENABLED) {
+        violation("still enabled 101 ms after the last input");
+    }
+    return 0;
+}
