@@ -121,15 +121,18 @@ hal_status hal_can_start(const hal_can_filter *filters, unsigned n) {
     return HAL_OK;
 }
 
-/* Index of an empty mailbox, or -1. */
-static int free_mailbox(const stm32_can *can) {
-    uint32_t tme = (can->TSR >> CAN_TSR_TME_SHIFT) & 7u;
+/* Lowest empty mailbox in a TSR.TME mask (bit m = mailbox m), or -1. */
+static int free_mailbox(uint32_t tme) {
     for (int m = 0; m < 3; m++) {
         if ((tme & (1u << m)) != 0u) {
             return m;
         }
     }
     return -1;
+}
+
+static uint32_t empty_mailboxes(const stm32_can *can) {
+    return (can->TSR >> CAN_TSR_TME_SHIFT) & 7u;
 }
 
 static void load_mailbox(stm32_can *can, int m, const hal_can_frame *f) {
@@ -165,7 +168,7 @@ hal_status hal_can_send(const hal_can_frame *frame) {
     if (track_bus_off(can)) {
         st = HAL_EIO;
     } else {
-        int m = txq.count == 0u ? free_mailbox(can) : -1;
+        int m = txq.count == 0u ? free_mailbox(empty_mailboxes(can)) : -1;
         if (m >= 0) {
             load_mailbox(can, m, frame);
         } else if (txq.count >= STM32_CAN_TXQ_LEN) {
@@ -207,16 +210,19 @@ void stm32_can_get_stats(stm32_can_stats *out) {
 
 void stm32_isr_can1_tx(void) {
     stm32_can *can = stm32_hw.can1;
-    /* Acknowledge completed requests (rc_w1; also clears TXOK/ALST/TERR). */
-    can->TSR = CAN_TSR_RQCP0 | CAN_TSR_RQCP1 | CAN_TSR_RQCP2;
+    /* Read the empty mailboxes once, then acknowledge completed requests (rc_w1; also
+     * clears TXOK/ALST/TERR). Only this code fills mailboxes, so the mask stays valid. */
     hal_irq_state s = hal_critical_enter();
+    uint32_t tme = empty_mailboxes(can);
+    can->TSR = CAN_TSR_RQCP0 | CAN_TSR_RQCP1 | CAN_TSR_RQCP2;
     (void)track_bus_off(can);
     while (txq.count > 0u) {
-        int m = free_mailbox(can);
+        int m = free_mailbox(tme);
         if (m < 0) {
             break;
         }
         load_mailbox(can, m, &txq.slot[txq.head]);
+        tme &= ~(1u << m);
         txq.head = (txq.head + 1u) % STM32_CAN_TXQ_LEN;
         txq.count--;
     }
@@ -243,8 +249,8 @@ void stm32_isr_can1_rx0(void) {
         f.id = rir >> CAN_ID_EXT_SHIFT;
         f.dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 still means 8 bytes */
         for (unsigned i = 0; i < 4u; i++) {
-            f.data[i] = i < f.dlc ? (uint8_t)(lo >> (8u * i)) : 0u;
-            f.data[i + 4u] = i + 4u < f.dlc ? (uint8_t)(hi >> (8u * i)) : 0u;
+            f.data[i] = (uint8_t)(i < f.dlc ? lo >> (8u * i) : 0u);
+            f.data[i + 4u] = (uint8_t)(i + 4u < f.dlc ? hi >> (8u * i) : 0u);
         }
         stats.rx_frames++;
         fw_isr_can_rx(&f);

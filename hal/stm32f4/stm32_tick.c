@@ -21,7 +21,9 @@ void stm32_nvic_enable(uint32_t irq, uint32_t prio) {
     stm32_nvic *nvic = stm32_hw.nvic;
     nvic->IP[irq] = (uint8_t)(prio << (8u - STM32_NVIC_PRIO_BITS));
     nvic->ICPR[irq >> 5] = 1u << (irq & 31u);
-    nvic->ISER[irq >> 5] = 1u << (irq & 31u);
+    /* ISER reads back the enabled set, so OR-ing is the same as writing the one bit (and
+     * keeps a RAM model of the register truthful). Only thread-mode init enables. */
+    nvic->ISER[irq >> 5] |= 1u << (irq & 31u);
 }
 
 hal_status hal_tick_start(uint32_t hz) {

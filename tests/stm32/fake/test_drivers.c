@@ -1,0 +1,535 @@
+/*
+ * test_drivers.c - the STM32 drivers against fake register blocks (fake_regs.c): init
+ * sequences, bxCAN filters / RX / TX mailboxes and queue / bus-off recovery, PWM and dead
+ * time, encoder, battery ADC, IWDG, clock tree with its HSI fallback, SysTick tick.
+ * Expected register values are worked out here from RM0090, not read back from the code.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fake_regs.h"
+#include "hal_battery.h"
+#include "hal_can.h"
+#include "hal_clock.h"
+#include "hal_encoder.h"
+#include "hal_motor.h"
+#include "hal_tick.h"
+#include "hal_watchdog.h"
+#include "stm32_port.h"
+
+/* ---- register layout against the RM0090 register maps ---- */
+
+static void test_layout(void **state) {
+    (void)state;
+    assert_int_equal(offsetof(stm32_rcc, AHB1ENR), 0x30);
+    assert_int_equal(offsetof(stm32_rcc, APB1ENR), 0x40);
+    assert_int_equal(offsetof(stm32_rcc, APB2ENR), 0x44);
+    assert_int_equal(offsetof(stm32_rcc, CSR), 0x74);
+    assert_int_equal(offsetof(stm32_gpio, AFR), 0x20);
+    assert_int_equal(offsetof(stm32_tim, CNT), 0x24);
+    assert_int_equal(offsetof(stm32_tim, CCR1), 0x34);
+    assert_int_equal(offsetof(stm32_tim, BDTR), 0x44);
+    assert_int_equal(offsetof(stm32_adc, SQR3), 0x34);
+    assert_int_equal(offsetof(stm32_adc, DR), 0x4C);
+    assert_int_equal(offsetof(stm32_iwdg, SR), 0x0C);
+    assert_int_equal(offsetof(stm32_can, BTR), 0x1C);
+    assert_int_equal(offsetof(stm32_can, TX), 0x180);
+    assert_int_equal(offsetof(stm32_can, TX[2].TDHR), 0x1AC);
+    assert_int_equal(offsetof(stm32_can, RX), 0x1B0);
+    assert_int_equal(offsetof(stm32_can, RX[1].RDHR), 0x1CC);
+    assert_int_equal(offsetof(stm32_can, FMR), 0x200);
+    assert_int_equal(offsetof(stm32_can, FS1R), 0x20C);
+    assert_int_equal(offsetof(stm32_can, FFA1R), 0x214);
+    assert_int_equal(offsetof(stm32_can, FA1R), 0x21C);
+    assert_int_equal(offsetof(stm32_can, FILTER), 0x240);
+    assert_int_equal(offsetof(stm32_can, FILTER[27].FR2), 0x31C);
+    assert_int_equal(offsetof(stm32_scb, SHP[11]), 0x23);
+    assert_int_equal(offsetof(stm32_scb, CPACR), 0x88);
+    assert_int_equal(offsetof(stm32_nvic, ICPR), 0x180);
+    assert_int_equal(offsetof(stm32_nvic, IP), 0x300);
+}
+
+static int setup(void **state) {
+    (void)state;
+    fake_reset();
+    stm32_clock = (stm32_clock_info){.sysclk_hz = 168000000u,
+                                     .pclk1_hz = 42000000u,
+                                     .pclk2_hz = 84000000u,
+                                     .tim1_hz = 168000000u,
+                                     .tim2_hz = 84000000u};
+    return 0;
+}
+
+static int teardown(void **state) {
+    (void)state;
+    assert_int_equal(fake_critical_depth, 0);
+    return 0;
+}
+
+/* ---- bxCAN ---- */
+
+/* Bit rate and sample point of a BTR word, by the formula of RM0090 32.7.7. */
+static void btr_decode(uint32_t pclk, uint32_t btr, double *bitrate, double *sample) {
+    uint32_t brp = (btr & 0x3FFu) + 1u, ts1 = ((btr >> 16) & 0xFu) + 1u;
+    uint32_t ts2 = ((btr >> 20) & 7u) + 1u;
+    uint32_t tq = 1u + ts1 + ts2;
+    *bitrate = (double)pclk / (double)(brp * tq);
+    *sample = (double)(1u + ts1) / (double)tq;
+}
+
+static void test_can_bit_timing(void **state) {
+    (void)state;
+    const uint32_t clocks[] = {42000000u, 30000000u, 16000000u, 36000000u};
+    for (unsigned i = 0; i < 4u; i++) {
+        uint32_t btr = 0;
+        assert_true(stm32_can_bit_timing(clocks[i], 1000000u, &btr));
+        double rate, sp;
+        btr_decode(clocks[i], btr, &rate, &sp);
+        assert_true(rate > 999999.0 && rate < 1000001.0);
+        assert_true(sp >= 0.80 && sp <= 0.90); /* CiA 301: 87.5 % recommended at 1 Mbit/s */
+        assert_int_equal((btr >> 24) & 3u, 0); /* SJW 1 tq */
+    }
+    uint32_t btr = 0;
+    assert_false(stm32_can_bit_timing(5000000u, 1000000u, &btr)); /* 5 tq per bit: too few */
+    assert_false(stm32_can_bit_timing(42000000u, 0u, &btr));
+}
+
+#define ID_SETPOINT0 0x02080400u
+#define ID_HEARTBEAT 0x01011840u
+#define EXT(id)      (((id) << 3) | CAN_ID_IDE)
+
+static const hal_can_filter app_filters[3] = {
+    {.id = 0x02080000u, .mask = 0x1FFF003Fu}, /* this device (0): any API */
+    {.id = ID_HEARTBEAT, .mask = 0x1FFFFFFFu},
+    {.id = 0, .mask = 0x1FFFFFFFu},
+};
+
+static void start_can(void) {
+    assert_int_equal(hal_can_start(app_filters, 3), HAL_OK);
+    fake_step();
+}
+
+static void test_can_init_sequence(void **state) {
+    (void)state;
+    start_can();
+    assert_true(fake_rcc.APB1ENR & RCC_APB1ENR_CAN1);
+    assert_int_equal((fake_gpiob.AFR[1] >> 0) & 0xFu, 9);    /* PB8 AF9 CAN1_RX */
+    assert_int_equal((fake_gpiob.AFR[1] >> 4) & 0xFu, 9);    /* PB9 AF9 CAN1_TX */
+    assert_int_equal((fake_gpiob.MODER >> 16) & 0xFu, 0xAu); /* both alternate function */
+    uint32_t mcr = fake_can1.MCR;
+    assert_true(mcr & CAN_MCR_ABOM);
+    assert_true(mcr & CAN_MCR_TXFP);
+    assert_false(mcr & (CAN_MCR_INRQ | CAN_MCR_SLEEP));
+    assert_int_equal(fake_can1.MSR & (CAN_MSR_INAK | CAN_MSR_SLAK), 0); /* normal mode */
+    double rate, sp;
+    btr_decode(42000000u, fake_can1.BTR, &rate, &sp);
+    assert_true(rate > 999999.0 && rate < 1000001.0);
+    assert_false(fake_can1.BTR & 0xC0000000u); /* no loopback / silent */
+    assert_int_equal(fake_can1.FMR & CAN_FMR_FINIT, 0);
+    assert_int_equal(fake_can1.FA1R, 7u);
+    assert_int_equal(fake_can1.FS1R & 7u, 7u);
+    assert_int_equal(fake_can1.FFA1R & 7u, 0u);
+    uint32_t ier = fake_can1.IER;
+    assert_true((ier & CAN_IER_FMPIE0) && (ier & CAN_IER_TMEIE) && (ier & CAN_IER_BOFIE) &&
+                (ier & CAN_IER_ERRIE));
+    /* NVIC: RX0 (20), TX (19), SCE (22) enabled; RX above the tick, tick above nothing. */
+    assert_true(fake_nvic.ISER[0] & (1u << 19));
+    assert_true(fake_nvic.ISER[0] & (1u << 20));
+    assert_true(fake_nvic.ISER[0] & (1u << 22));
+    assert_true(fake_nvic.IP[20] < (STM32_PRIO_TICK << 4));
+    assert_int_equal(fake_nvic.IP[20], STM32_PRIO_CAN_RX << 4);
+}
+
+static void test_can_start_errors(void **state) {
+    (void)state;
+    assert_int_equal(hal_can_start(app_filters, 0), HAL_EINVAL);
+    hal_can_filter nine[9] = {{0}};
+    assert_int_equal(hal_can_start(nine, 9), HAL_EINVAL);
+    hal_can_filter wide = {.id = 0x20000000u, .mask = 0x1FFFFFFFu};
+    assert_int_equal(hal_can_start(&wide, 1), HAL_EINVAL);
+    assert_int_equal(fake_rcc.APB1ENR, 0); /* nothing touched on bad arguments */
+    fake.can_acks_init = false;
+    assert_int_equal(hal_can_start(app_filters, 3), HAL_ENODEV);
+    fake_reset();
+    fake.can_joins_bus = false;
+    assert_int_equal(hal_can_start(app_filters, 3), HAL_ENODEV);
+}
+
+static const uint8_t zero8[8] = {0};
+
+static void test_can_filters(void **state) {
+    (void)state;
+    start_can();
+    /* accepted: own setpoint, own command, heartbeat, broadcast disable */
+    assert_true(fake_can_bus_frame(EXT(ID_SETPOINT0), 4, zero8));
+    assert_true(fake_can_bus_frame(EXT(0x02080440u), 1, zero8));
+    assert_true(fake_can_bus_frame(EXT(ID_HEARTBEAT), 8, zero8));
+    fake_step();
+    while (fake_can1.RF0R & CAN_RFR_FMP_MASK) {
+        stm32_isr_can1_rx0();
+        fake_step();
+    }
+    assert_true(fake_can_bus_frame(EXT(0u), 0, zero8));
+    /* rejected: other device, other manufacturer, standard ID 0, remote frame */
+    assert_false(fake_can_bus_frame(EXT(0x02080401u), 4, zero8));
+    assert_false(fake_can_bus_frame(EXT(0x02090400u), 4, zero8));
+    assert_false(fake_can_bus_frame(0u, 0, zero8));                             /* IDE = 0 */
+    assert_false(fake_can_bus_frame(EXT(ID_SETPOINT0) | CAN_ID_RTR, 0, zero8)); /* remote */
+    assert_false(fake_can_bus_frame(EXT(ID_HEARTBEAT + 1u), 8, zero8));
+}
+
+static void test_can_rx_into_ring(void **state) {
+    (void)state;
+    start_can();
+    const uint8_t d1[8] = {0x00, 0x00, 0xC8, 0x43, 0xAA, 0xBB, 0xCC, 0xDD}; /* 400.0f LE */
+    const uint8_t d2[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    assert_true(fake_can_bus_frame(EXT(ID_SETPOINT0), 4, d1));
+    assert_true(fake_can_bus_frame(EXT(ID_HEARTBEAT), 8, d2));
+    assert_true(fake_can_bus_frame(EXT(ID_HEARTBEAT), 15, d2)); /* DLC 9..15 = 8 bytes */
+    assert_int_equal(fake_can1.RF0R & CAN_RFR_FMP_MASK, 3);
+    /* The RX0 request is level-sensitive: the NVIC re-enters while FMP0 != 0. */
+    for (int guard = 0; (fake_can1.RF0R & CAN_RFR_FMP_MASK) && guard < 10; guard++) {
+        stm32_isr_can1_rx0();
+        fake_step();
+    }
+    assert_int_equal(fake_nrx, 3);
+    assert_int_equal(fake_rx[0].id, ID_SETPOINT0);
+    assert_int_equal(fake_rx[0].dlc, 4);
+    assert_memory_equal(fake_rx[0].data, ((uint8_t[8]){0x00, 0x00, 0xC8, 0x43, 0, 0, 0, 0}), 8);
+    assert_int_equal(fake_rx[1].id, ID_HEARTBEAT);
+    assert_memory_equal(fake_rx[1].data, d2, 8);
+    assert_int_equal(fake_rx[2].dlc, 8);
+    stm32_can_stats st;
+    stm32_can_get_stats(&st);
+    assert_int_equal(st.rx_hw_overruns, 0);
+
+    /* Four frames into a 3-deep FIFO: FOVR, three delivered, the overrun counted. */
+    for (uint8_t i = 0; i < 4u; i++) {
+        uint8_t d[8] = {i};
+        assert_true(fake_can_bus_frame(EXT(ID_SETPOINT0), 4, d));
+    }
+    assert_true(fake_can1.RF0R & CAN_RFR_FOVR);
+    for (int guard = 0; (fake_can1.RF0R & CAN_RFR_FMP_MASK) && guard < 10; guard++) {
+        stm32_isr_can1_rx0();
+        fake_step();
+    }
+    assert_int_equal(fake_nrx, 6);
+    assert_int_equal(fake_rx[5].data[0], 3); /* the newest overwrote the last stored */
+    assert_false(fake_can1.RF0R & CAN_RFR_FOVR);
+    stm32_can_stats st2;
+    stm32_can_get_stats(&st2);
+    assert_int_equal(st2.rx_hw_overruns, 1);
+    assert_int_equal(st2.rx_frames - st.rx_frames, 3);
+}
+
+static hal_can_frame frame_n(uint8_t n) {
+    hal_can_frame f = {.id = 0x02080800u, .dlc = 3, .data = {n, (uint8_t)(n + 1), 0x5A, 0xEE}};
+    return f; /* byte 3 is past the DLC: must not be sent as part of the frame */
+}
+
+static void test_can_tx_mailboxes_and_queue(void **state) {
+    (void)state;
+    start_can();
+    fake.can_tx_ok = false; /* nobody acknowledges: mailboxes stay busy */
+    hal_can_counters c0;
+    hal_can_get_counters(&c0);
+    for (uint8_t i = 0; i < 3u + STM32_CAN_TXQ_LEN; i++) {
+        hal_can_frame f = frame_n(i);
+        assert_int_equal(hal_can_send(&f), HAL_OK);
+        fake_step();
+        if (i < 3u) {
+            /* mailbox i holds it: TIR = ID << 3 | IDE | TXRQ, DLC, data */
+            assert_int_equal(fake_can1.TX[i].TIR, (0x02080800u << 3) | 4u | 1u);
+            assert_int_equal(fake_can1.TX[i].TDTR & 0xFu, 3);
+            assert_int_equal(fake_can1.TX[i].TDLR & 0xFFFFu,
+                             (uint32_t)i | ((uint32_t)(i + 1) << 8));
+        }
+    }
+    assert_int_equal((fake_can1.TSR >> CAN_TSR_TME_SHIFT) & 7u, 0); /* all busy */
+    hal_can_frame extra = frame_n(99);
+    assert_int_equal(hal_can_send(&extra), HAL_EBUSY);
+    hal_can_counters c1;
+    hal_can_get_counters(&c1);
+    assert_int_equal(c1.tx_dropped - c0.tx_dropped, 1);
+
+    hal_can_frame bad = frame_n(0);
+    bad.dlc = 9;
+    assert_int_equal(hal_can_send(&bad), HAL_EINVAL);
+    bad.dlc = 8;
+    bad.id = 0x20000000u;
+    assert_int_equal(hal_can_send(&bad), HAL_EINVAL);
+
+    /* The bus comes alive: each completion interrupt refills the mailboxes. */
+    fake.can_tx_ok = true;
+    for (int guard = 0; guard < 20 && fake_can_nsent < 3u + STM32_CAN_TXQ_LEN; guard++) {
+        fake_step();
+        stm32_isr_can1_tx();
+    }
+    fake_step();
+    assert_int_equal(fake_can_nsent, 3u + STM32_CAN_TXQ_LEN);
+    for (unsigned i = 0; i < fake_can_nsent; i++) {
+        assert_int_equal(fake_can_sent[i].id, 0x02080800u);
+        assert_int_equal(fake_can_sent[i].dlc, 3);
+        assert_int_equal(fake_can_sent[i].data[0], i); /* request order */
+        if (i >= 3u) {
+            assert_int_equal(fake_can_sent[i].data[3], 0); /* queued copy: past DLC zeroed */
+        }
+    }
+    assert_int_equal((fake_can1.TSR >> CAN_TSR_TME_SHIFT) & 7u, 7u);
+}
+
+static void test_can_bus_off_recovery(void **state) {
+    (void)state;
+    start_can();
+    hal_can_counters c0;
+    hal_can_get_counters(&c0);
+    fake_can_go_bus_off();
+    stm32_isr_can1_sce();
+    hal_can_counters c1;
+    hal_can_get_counters(&c1);
+    assert_int_equal(c1.bus_off - c0.bus_off, 1);
+    assert_int_equal(c1.tx_error, 255);
+    assert_int_equal(c1.rx_error, 12);
+    hal_can_frame f = frame_n(1);
+    assert_int_equal(hal_can_send(&f), HAL_EIO);
+    stm32_isr_can1_sce(); /* still the same bus-off: not counted twice */
+    fake_step();
+    assert_int_equal(hal_can_send(&f), HAL_EIO);
+
+    /* ABOM lets the controller return by itself after 128 x 11 recessive bits. */
+    fake.can_recover = true;
+    fake_step();
+    assert_int_equal(hal_can_send(&f), HAL_OK);
+    fake_step();
+    assert_int_equal(fake_can_nsent, 1);
+    hal_can_counters c2;
+    hal_can_get_counters(&c2);
+    assert_int_equal(c2.bus_off, c1.bus_off);
+    assert_int_equal(c2.tx_error, 0);
+    fake.can_recover = false;
+    fake_can_go_bus_off();
+    stm32_isr_can1_sce();
+    hal_can_get_counters(&c2);
+    assert_int_equal(c2.bus_off - c0.bus_off, 2);
+}
+
+/* ---- motor: TIM1 complementary PWM ---- */
+
+static void test_motor_pwm_and_dead_time(void **state) {
+    (void)state;
+    stm32_motor_init();
+    /* 20 kHz centre-aligned at 168 MHz: ARR = 168e6 / (2 * 20e3) */
+    assert_int_equal(fake_tim1.ARR, 4200);
+    assert_true(fake_tim1.CR1 & TIM_CR1_CEN);
+    assert_int_equal((fake_tim1.CR1 >> 5) & 3u, 1); /* centre-aligned mode 1 */
+    uint32_t dtg = fake_tim1.BDTR & 0xFFu;
+    assert_true(dtg < 128u);
+    double dt_ns = dtg * 1e9 / 168e6; /* DTG[7] = 0: DT = DTG * tDTS */
+    assert_true(dt_ns >= 500.0 && dt_ns < 500.0 + 1e9 / 168e6);
+    assert_int_equal(fake_tim1.CCER & 0x55u, 0x55u); /* CC1E CC1NE CC2E CC2NE */
+    assert_false(fake_tim1.BDTR & TIM_BDTR_MOE);     /* starts coasting: all off */
+    assert_true(fake_tim1.BDTR & TIM_BDTR_OSSI);
+    assert_int_equal((fake_gpioa.AFR[1] & 0xFFu), 0x11u);       /* PA8, PA9 AF1 */
+    assert_int_equal((fake_gpiob.AFR[1] >> 20) & 0xFFu, 0x11u); /* PB13, PB14 AF1 */
+
+    assert_int_equal(hal_motor_set_duty(16384), HAL_OK);
+    assert_int_equal(fake_tim1.CCR1, 2100); /* round(16384 / 32767 * 4200) */
+    assert_int_equal(fake_tim1.CCR2, 0);
+    assert_true(fake_tim1.BDTR & TIM_BDTR_MOE);
+    assert_int_equal(hal_motor_set_duty(-32767), HAL_OK);
+    assert_int_equal(fake_tim1.CCR1, 0);
+    assert_int_equal(fake_tim1.CCR2, 4200);
+    assert_int_equal(hal_motor_set_duty(32768), HAL_EINVAL);
+    assert_int_equal(hal_motor_set_duty(-32768), HAL_EINVAL);
+    assert_int_equal(fake_tim1.CCR2, 4200); /* unchanged */
+
+    assert_int_equal(hal_motor_set_idle(HAL_MOTOR_COAST), HAL_OK);
+    assert_int_equal(hal_motor_set_duty(0), HAL_OK);
+    assert_false(fake_tim1.BDTR & TIM_BDTR_MOE); /* coast: every switch off */
+    assert_int_equal(hal_motor_set_idle(HAL_MOTOR_BRAKE), HAL_OK);
+    assert_true(fake_tim1.BDTR & TIM_BDTR_MOE); /* brake: both low sides on */
+    assert_int_equal(fake_tim1.CCR1, 0);
+    assert_int_equal(fake_tim1.CCR2, 0);
+    assert_int_equal(hal_motor_set_idle((hal_motor_idle)2), HAL_EINVAL);
+    hal_motor_disable();
+    assert_false(fake_tim1.BDTR & TIM_BDTR_MOE);
+    assert_int_equal(hal_motor_set_idle(HAL_MOTOR_BRAKE), HAL_OK);
+    assert_false(fake_tim1.BDTR & TIM_BDTR_MOE); /* disabled stays off until set_duty */
+}
+
+static void test_dead_time_long_encoding(void **state) {
+    (void)state;
+    stm32_clock.tim1_hz = 336000000u; /* 500 ns = 168 ticks: needs the x2 encoding */
+    stm32_motor_init();
+    uint32_t dtg = fake_tim1.BDTR & 0xFFu;
+    assert_int_equal(dtg >> 6, 2); /* DTG[7:6] = 10: DT = (64 + DTG[5:0]) * 2 * tDTS */
+    double dt_ns = (64.0 + (dtg & 0x3Fu)) * 2.0 * 1e9 / 336e6;
+    assert_true(dt_ns >= 500.0 && dt_ns < 500.0 + 2 * 1e9 / 336e6);
+}
+
+/* ---- encoder, battery, watchdog ---- */
+
+static void test_encoder(void **state) {
+    (void)state;
+    stm32_encoder_init();
+    assert_int_equal(fake_tim2.SMCR & 7u, 3);           /* encoder mode 3 */
+    assert_int_equal(fake_tim2.CCMR1 & 0x303u, 0x101u); /* CC1S = CC2S = 01 */
+    assert_int_equal(fake_tim2.ARR, 0xFFFFFFFFu);
+    assert_true(fake_tim2.CR1 & TIM_CR1_CEN);
+    assert_int_equal(fake_gpioa.AFR[0] & 0xFFu, 0x11u); /* PA0, PA1 AF1 */
+    fake_tim2.CNT = 0xFFFFFFFEu;
+    hal_encoder_sample s;
+    assert_int_equal(hal_encoder_read(&s), HAL_OK);
+    assert_int_equal(s.count, -2);
+}
+
+static void test_battery(void **state) {
+    (void)state;
+    stm32_battery_init();
+    assert_int_equal(fake_adc1.SQR3 & 0x1Fu, 10); /* channel 10 = PC0 */
+    assert_true(fake_adc1.CR2 & ADC_CR2_ADON);
+    assert_int_equal(fake_gpioc.MODER & 3u, 3u); /* analog */
+    fake_adc1.DR = 1241;
+    assert_int_equal(hal_battery_mv(), 0); /* no conversion finished yet */
+    fake_adc1.SR = ADC_SR_EOC;
+    /* 1241 / 4095 * 3.3 V * (47k + 4.7k) / 4.7k = 11.0007 V */
+    double want = 1241.0 / 4095.0 * 3300.0 * 51.7 / 4.7;
+    double got = hal_battery_mv();
+    assert_true(got > want - 5.0 && got < want + 5.0);
+    fake_adc1.DR = 4095;
+    got = hal_battery_mv();
+    assert_true(got > 36300.0 - 5.0 && got < 36300.0 + 5.0);
+}
+
+static void test_watchdog(void **state) {
+    (void)state;
+    const uint32_t ms[] = {1, 100, 250, 4000};
+    for (unsigned i = 0; i < 4u; i++) {
+        fake_reset();
+        assert_int_equal(hal_watchdog_start(ms[i]), HAL_OK);
+        fake_step();
+        double t = 4.0 * (double)(1u << fake_iwdg.PR) * (fake_iwdg.RLR + 1u) / 32000.0 * 1e3;
+        assert_true(t >= ms[i] * 0.97 && t <= ms[i] * 1.03 + 0.13);
+        assert_true(fake_iwdg.RLR <= 0xFFFu && fake_iwdg.PR <= 6u);
+        /* keys: start, unlock, reload (19.3.2) */
+        assert_int_equal(fake_iwdg.KR, 0xAAAAu);
+    }
+    assert_int_equal(hal_watchdog_start(0), HAL_EINVAL);
+    assert_int_equal(hal_watchdog_start(4001), HAL_EINVAL);
+}
+
+/* ---- clock tree ---- */
+
+static void test_clock_hse_pll(void **state) {
+    (void)state;
+    stm32_clock_init();
+    assert_int_equal(stm32_clock.faults, 0);
+    assert_int_equal(stm32_clock.sysclk_hz, 168000000u);
+    assert_int_equal(stm32_clock.pclk1_hz, 42000000u);
+    assert_int_equal(stm32_clock.pclk2_hz, 84000000u);
+    assert_int_equal(stm32_clock.tim1_hz, 168000000u);
+    assert_int_equal(stm32_clock.tim2_hz, 84000000u);
+    uint32_t p = fake_rcc.PLLCFGR;
+    uint32_t m = p & 0x3Fu, n = (p >> 6) & 0x1FFu, pp = 2u * (((p >> 16) & 3u) + 1u);
+    assert_true(p & RCC_PLLCFGR_SRC_HSE);
+    assert_int_equal(8000000u / m * n / pp, 168000000u);
+    assert_true(8000000u / m >= 1000000u && 8000000u / m <= 2000000u); /* VCO input */
+    assert_int_equal(fake_flash.ACR & 7u, 5);                          /* 5 WS at 168 MHz */
+    assert_int_equal(fake_rcc.CFGR & 3u, RCC_CFGR_SW_PLL);
+    assert_int_equal((fake_rcc.CFGR >> 10) & 7u, 5); /* APB1 /4 */
+    assert_int_equal((fake_rcc.CFGR >> 13) & 7u, 4); /* APB2 /2 */
+}
+
+static void test_clock_hse_timeout_falls_back(void **state) {
+    (void)state;
+    fake.hse_starts = false;
+    stm32_clock_init();
+    assert_int_equal(stm32_clock.faults, STM32_CLOCK_FAULT_HSE);
+    assert_int_equal(stm32_clock.sysclk_hz, 16000000u);
+    assert_int_equal(stm32_clock.pclk1_hz, 16000000u);
+    assert_int_equal(fake_rcc.CFGR & 3u, RCC_CFGR_SW_HSI);
+    assert_false(fake_rcc.CR & (RCC_CR_HSEON | RCC_CR_PLLON));
+    /* and the CAN still gets a 1 Mbit/s timing from HSI */
+    start_can();
+    double rate, sp;
+    btr_decode(16000000u, fake_can1.BTR, &rate, &sp);
+    assert_true(rate > 999999.0 && rate < 1000001.0);
+}
+
+static void test_clock_pll_timeout_falls_back(void **state) {
+    (void)state;
+    stm32_clock.faults = 0;
+    fake.pll_locks = false;
+    stm32_clock_init();
+    assert_int_equal(stm32_clock.faults, STM32_CLOCK_FAULT_PLL);
+    assert_int_equal(stm32_clock.sysclk_hz, 16000000u);
+    assert_int_equal(fake_rcc.CFGR & 3u, RCC_CFGR_SW_HSI);
+}
+
+/* ---- SysTick tick and microsecond clock ---- */
+
+static void test_tick(void **state) {
+    (void)state;
+    assert_int_equal(hal_tick_start(0), HAL_EINVAL);
+    assert_int_equal(hal_tick_start(10001), HAL_EINVAL);
+    assert_int_equal(hal_tick_start(1000), HAL_OK);
+    assert_int_equal(fake_systick.LOAD + 1u, 168000u); /* 168 MHz / 1 kHz */
+    assert_int_equal(fake_systick.CTRL & 7u, 7u);      /* core clock, interrupt, enable */
+    assert_int_equal(fake_scb.SHP[11], STM32_PRIO_TICK << 4);
+    assert_int_equal(fake_scb.AIRCR >> 16, 0x05FAu);
+    for (int i = 0; i < 3; i++) {
+        stm32_isr_systick();
+    }
+    assert_int_equal(fake_ticks, 3);
+    fake_systick.VAL = 167999u - 84000u; /* half a period into the 4th */
+    assert_int_equal(hal_clock_us(), 3500u);
+    fake_scb.ICSR = SCB_ICSR_PENDSTSET; /* wrapped, interrupt not yet taken */
+    fake_systick.VAL = 167999u - 168u;
+    assert_int_equal(hal_clock_us(), 4001u);
+    assert_true(hal_tick_pending());
+    fake_scb.ICSR = 0;
+    assert_false(hal_tick_pending());
+
+    /* 1 Hz does not fit the 24-bit reload: interrupts divided in software. */
+    fake_ticks = 0;
+    assert_int_equal(hal_tick_start(1), HAL_OK);
+    uint32_t per_irq = fake_systick.LOAD + 1u;
+    assert_true(per_irq <= 0x01000000u);
+    uint32_t irqs = 0;
+    while (fake_ticks < 2u && irqs < 1000u) {
+        stm32_isr_systick();
+        irqs++;
+    }
+    uint32_t div = irqs / 2u;
+    /* div interrupts of per_irq clocks make one second, to within one clock each */
+    assert_true(div * per_irq <= 168000000u && 168000000u - div * per_irq < div);
+    assert_int_equal(fake_ticks, 2);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_layout),
+        cmocka_unit_test_setup_teardown(test_can_bit_timing, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_init_sequence, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_start_errors, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_filters, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_rx_into_ring, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_tx_mailboxes_and_queue, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_can_bus_off_recovery, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_motor_pwm_and_dead_time, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_dead_time_long_encoding, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_encoder, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_battery, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_watchdog, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_clock_hse_pll, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_clock_hse_timeout_falls_back, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_clock_pll_timeout_falls_back, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_tick, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
