@@ -36,3 +36,38 @@ $(GAINS_JSON): $(GAINGEN) $(GAINS_CONF)
 
 .PHONY: gains
 gains: $(GAINS_H) $(GAINS_JSON)
+
+# ---- test-gaingen: pytest against robotpy-wpimath (tests/gaingen), run twice: once on the
+# shipped gaingen, once on an ASan+UBSan build of the same sources. Eigen's allocator
+# differs under ASan, so the sanitized programs get their own objects.
+GG_TEST := $(BUILD)/tests/gaingen
+GG_SAN_CXXFLAGS := $(HOST_CXXFLAGS) $(SAN) -O1
+
+$(GG_TEST)/gg_math_driver: tests/gaingen/gg_math_driver.cpp tools/gaingen/gg_math.hpp $(GG_MATH_O)
+	@mkdir -p $(@D)
+	$(CXX) $(HOST_CXXFLAGS) -Itools/gaingen -o $@ $< $(GG_MATH_O)
+
+$(GG_TEST)/san/gg_math.o: tools/gaingen/gg_math.cpp tools/gaingen/gg_math.hpp
+	@mkdir -p $(@D)
+	$(CXX) $(GG_SAN_CXXFLAGS) -c -o $@ $<
+
+$(GG_TEST)/san/gaingen.o: tools/gaingen/gaingen.cpp tools/gaingen/gg_math.hpp tools/gaingen/motors.def
+	@mkdir -p $(@D)
+	$(CXX) $(GG_SAN_CXXFLAGS) -c -o $@ $<
+
+$(GG_TEST)/san/gaingen: $(GG_TEST)/san/gaingen.o $(GG_TEST)/san/gg_math.o
+	$(CXX) $(GG_SAN_CXXFLAGS) -o $@ $^
+
+$(GG_TEST)/san/gg_math_driver: tests/gaingen/gg_math_driver.cpp tools/gaingen/gg_math.hpp $(GG_TEST)/san/gg_math.o
+	$(CXX) $(GG_SAN_CXXFLAGS) -Itools/gaingen -o $@ $< $(GG_TEST)/san/gg_math.o
+
+GG_PYTEST = PYTHONDONTWRITEBYTECODE=1 WARN="$(WARN)" CC="$(CC)" $(PY) -m pytest -q -p no:cacheprovider tests/gaingen
+
+.PHONY: test-gaingen
+TEST_SUITES += test-gaingen
+test-gaingen: $(GAINGEN) $(GAINS_H) $(GAINS_JSON) $(GG_TEST)/gg_math_driver \
+              $(GG_TEST)/san/gaingen $(GG_TEST)/san/gg_math_driver
+	@echo "test-gaingen: release build"
+	@GAINGEN=$(GAINGEN) GG_MATH_DRIVER=$(GG_TEST)/gg_math_driver $(GG_PYTEST)
+	@echo "test-gaingen: ASan+UBSan build"
+	@GAINGEN=$(GG_TEST)/san/gaingen GG_MATH_DRIVER=$(GG_TEST)/san/gg_math_driver $(GG_PYTEST)

@@ -487,6 +487,12 @@ Gains compute(const Inputs &in) {
         rt.hz = std::lround(1.0 / dt);
         const std::string at = "--dt " + fmt_num(dt);
         gg::discretize_ab(g.a, g.b, dt, &rt.ad, &rt.bd);
+        gg::Mat ad_kf, qd;
+        gg::discretize_aq(g.a, q_kf, dt, &ad_kf, &qd);
+        if (!rt.ad.allFinite() || !rt.bd.allFinite() || !ad_kf.allFinite() || !qd.allFinite()) {
+            fail(model_flags(in) + ": A = " + fmt_num(a) + " at " + at +
+                 ": discretization is not finite (allowed: |A|*dt small enough for e^(|A|*dt))");
+        }
 
         gg::Mat k;
         gg::DareError e = gg::lqr_gain(rt.ad, rt.bd, q_lqr, r_lqr, &k, &rt.lqr_s);
@@ -503,8 +509,6 @@ Gains compute(const Inputs &in) {
             rt.lqr_k = k;
         }
 
-        gg::Mat ad_kf, qd;
-        gg::discretize_aq(g.a, q_kf, dt, &ad_kf, &qd);
         gg::Mat rd = gg::discretize_r(r_kf, dt);
         e = gg::kalman_gain(ad_kf, g.c, qd, rd, &rt.kalman_k, &rt.kalman_p);
         if (e != gg::DareError::None) {
@@ -748,7 +752,8 @@ int main(int argc, char **argv) {
                 if (has_val) {
                     return val;
                 }
-                if (i + 1 >= argc) {
+                // A following flag is not a value ("--relms --json"); negatives have one dash.
+                if (i + 1 >= argc || std::strncmp(argv[i + 1], "--", 2) == 0) {
                     fail(arg + ": missing value");
                 }
                 return argv[++i];

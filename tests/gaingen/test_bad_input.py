@@ -1,0 +1,146 @@
+"""Bad input: exit status 2, one line on stderr naming the flag (or config key), the value and
+the allowed range, and nothing written (no stdout, no header file, an old header untouched)."""
+import pytest
+
+from conftest import run_gaingen
+
+PHYS = ["--motor", "NEO", "--motor-count", "2", "--moi", "0.00032", "--gearing", "1"]
+SYSID = ["--kv", "0.023", "--ka", "0.001"]
+REST = ["--dt", "0.02", "--qelms", "8", "--relms", "12", "--model-std", "3", "--meas-std", "0.01"]
+
+
+def replace(args, flag, value):
+    out = list(args)
+    if flag in out:
+        i = out.index(flag)
+        if value is None:
+            del out[i:i + 2]
+        else:
+            out[i + 1] = value
+    else:
+        out += [flag, value]
+    return out
+
+
+# (id, argv, substrings the one-line message must contain)
+CASES = [
+    ("no-model", REST, ["--kv/--ka or --motor", "missing"]),
+    ("sysid-and-physical", SYSID + PHYS + REST, ["--kv", "conflicts", "--motor"]),
+    ("ka-with-moi", ["--ka", "0.001", "--moi", "0.001"] + REST, ["--ka", "conflicts", "--moi"]),
+    ("kv-without-ka", ["--kv", "0.023"] + REST, ["--ka", "missing"]),
+    ("ka-without-kv", ["--ka", "0.001"] + REST, ["--kv", "missing"]),
+    ("motor-without-moi", replace(PHYS, "--moi", None) + REST, ["--moi", "missing", "> 0"]),
+    ("motor-without-gearing", replace(PHYS, "--gearing", None) + REST, ["--gearing", "missing"]),
+    ("moi-without-motor", replace(PHYS, "--motor", None) + REST, ["--motor", "missing"]),
+    ("ka-zero", replace(SYSID, "--ka", "0") + REST, ["--ka", "0", "> 0"]),
+    ("ka-negative", replace(SYSID, "--ka", "-0.001") + REST, ["--ka", "-0.001", "> 0"]),
+    ("kv-negative", replace(SYSID, "--kv", "-0.5") + REST, ["--kv", "-0.5", ">= 0"]),
+    ("kv-nan", replace(SYSID, "--kv", "nan") + REST, ["--kv", "nan", "finite"]),
+    ("ka-inf", replace(SYSID, "--ka", "inf") + REST, ["--ka", "inf", "finite"]),
+    ("ka-overflow", replace(SYSID, "--ka", "1e999") + REST, ["--ka", "1e999", "finite"]),
+    ("kv-garbage", replace(SYSID, "--kv", "0.02x") + REST, ["--kv", "0.02x", "not a number"]),
+    ("moi-zero", replace(PHYS, "--moi", "0") + REST, ["--moi", "0", "> 0"]),
+    ("moi-negative", replace(PHYS, "--moi", "-1e-4") + REST, ["--moi", "-0.0001", "> 0"]),
+    ("moi-inf", replace(PHYS, "--moi", "-inf") + REST, ["--moi", "-inf", "finite"]),
+    ("gearing-zero", replace(PHYS, "--gearing", "0") + REST, ["--gearing", "0", "> 0"]),
+    ("gearing-negative", replace(PHYS, "--gearing", "-3") + REST, ["--gearing", "-3", "> 0"]),
+    ("motor-unknown", replace(PHYS, "--motor", "NEO2") + REST, ["--motor", "NEO2", "allowed", "KrakenX60"]),
+    ("motor-count-zero", replace(PHYS, "--motor-count", "0") + REST, ["--motor-count", "0", "1 to 64"]),
+    ("motor-count-frac", replace(PHYS, "--motor-count", "1.5") + REST, ["--motor-count", "1.5", "integer"]),
+    ("dt-zero", replace(PHYS + REST, "--dt", "0"), ["--dt", "0", "0 < x <= 1"]),
+    ("dt-negative", replace(PHYS + REST, "--dt", "-0.02"), ["--dt", "-0.02", "0 < x <= 1"]),
+    ("dt-too-long", replace(PHYS + REST, "--dt", "2.5"), ["--dt", "2.5", "0 < x <= 1"]),
+    ("dt-nan", replace(PHYS + REST, "--dt", "nan"), ["--dt", "nan", "finite"]),
+    ("dt-second-bad", replace(PHYS + REST, "--dt", "0.02,-0.001"), ["--dt", "-0.001", "0 < x <= 1"]),
+    ("dt-empty-item", replace(PHYS + REST, "--dt", "0.02,,0.001"), ["--dt", "empty"]),
+    ("dt-trailing-comma", replace(PHYS + REST, "--dt", "0.02,"), ["--dt", "0.02,"]),
+    ("dt-duplicate-rate", replace(PHYS + REST, "--dt", "0.02,0.0201"), ["--dt", "50 Hz twice"]),
+    ("dt-missing", replace(PHYS + REST, "--dt", None), ["--dt", "missing"]),
+    ("qelms-zero", replace(PHYS + REST, "--qelms", "0"), ["--qelms", "0", "> 0"]),
+    ("qelms-missing", replace(PHYS + REST, "--qelms", None), ["--qelms", "missing"]),
+    ("relms-negative", replace(PHYS + REST, "--relms", "-12"), ["--relms", "-12", "> 0"]),
+    ("relms-inf", replace(PHYS + REST, "--relms", "inf"), ["--relms", "inf", "finite"]),
+    ("model-std-zero", replace(PHYS + REST, "--model-std", "0"), ["--model-std", "0", "> 0"]),
+    ("meas-std-negative", replace(PHYS + REST, "--meas-std", "-0.01"), ["--meas-std", "-0.01", "> 0"]),
+    ("meas-std-missing", replace(PHYS + REST, "--meas-std", None), ["--meas-std", "missing"]),
+    ("max-voltage-zero", PHYS + REST + ["--max-voltage", "0"], ["--max-voltage", "0", "0 < x <= 30"]),
+    ("max-voltage-high", PHYS + REST + ["--max-voltage", "48"], ["--max-voltage", "48", "0 < x <= 30"]),
+    ("input-delay-negative", PHYS + REST + ["--input-delay", "-0.001"], ["--input-delay", "-0.001", "0 <= x <= 1"]),
+    ("input-delay-nan", PHYS + REST + ["--input-delay", "nan"], ["--input-delay", "nan", "finite"]),
+    ("counts-zero", PHYS + REST + ["--counts-per-rev", "0"], ["--counts-per-rev", "0", "1 to"]),
+    ("counts-negative", PHYS + REST + ["--counts-per-rev", "-2048"], ["--counts-per-rev", "-2048"]),
+    ("counts-float", PHYS + REST + ["--counts-per-rev", "20.48"], ["--counts-per-rev", "20.48", "integer"]),
+    ("unknown-flag", PHYS + REST + ["--qelm", "3"], ["--qelm", "unknown flag"]),
+    ("flag-twice", PHYS + REST + ["--qelms", "3"], ["--qelms", "twice"]),
+    ("missing-value", PHYS + REST + ["--relms"], ["--relms", "twice"]),  # --relms given twice first
+    ("value-missing-at-end", replace(PHYS + REST, "--relms", None) + ["--relms"], ["--relms", "missing value"]),
+    ("config-missing-file", ["--config", "/nonexistent/flywheel.conf"], ["--config", "/nonexistent/flywheel.conf"]),
+    # Plants so extreme the fixed-point build cannot hold their gains or limits.
+    ("huge-free-speed", replace(PHYS, "--gearing", "1e-7") + REST, ["r_max", "too large", "--gearing"]),
+    ("tiny-inertia", replace(PHYS, "--moi", "1e-12") + REST, ["--dt 0.02", "not finite", "--moi"]),
+    ("ff-beyond-fixed", ["--kv", "0.01", "--ka", "1e6"] + REST, ["--dt 0.02", "fixed-point ff_r", "too large"]),
+]
+
+
+@pytest.mark.parametrize("argv,needles", [(a, n) for _, a, n in CASES], ids=[c[0] for c in CASES])
+def test_rejected(tmp_path, argv, needles):
+    header = tmp_path / "gains.h"
+    p = run_gaingen(list(argv) + ["--json", "--header", header])
+    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
+    assert p.stdout == ""
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1, p.stderr
+    assert lines[0].startswith("gaingen: ")
+    for n in needles:
+        assert n in lines[0], f"{n!r} not in {lines[0]!r}"
+    assert list(tmp_path.iterdir()) == [], "bad input left a file behind"
+
+
+def test_existing_header_untouched(tmp_path):
+    header = tmp_path / "gains.h"
+    header.write_text("previous\n")
+    p = run_gaingen(replace(PHYS + REST, "--dt", "0") + ["--header", header])
+    assert p.returncode == 2
+    assert header.read_text() == "previous\n"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["gains.h"]
+
+
+def test_unwritable_header_dir(tmp_path):
+    p = run_gaingen(PHYS + REST + ["--json", "--header", tmp_path / "no" / "such" / "g.h"])
+    assert p.returncode == 2 and p.stdout == ""
+    assert "--header" in p.stderr and len(p.stderr.splitlines()) == 1
+
+
+CONFIG_CASES = [
+    ("unknown key", "motor = NEO\nmotr_count = 2\n", ["motr_count", "unknown key", ":2", "allowed"]),
+    ("bad value", "kv = 0.02\nka = -1\n", ["ka", ":2", "-1", "> 0"]),
+    ("duplicate key", "kv = 0.02\nkv = 0.03\n", ["kv", ":2", "twice"]),
+    ("no equals", "kv 0.02\n", [":1", "key = value"]),
+    ("config dt list", "kv = 0.02\nka = 0.001\ndt = 0.02, 0\n", ["dt", ":3", "0 < x <= 1"]),
+    ("conflict across config", "kv = 0.02\nmotor = NEO\n", ["kv", "conflicts", "motor"]),
+]
+
+
+@pytest.mark.parametrize("text,needles", [(t, n) for _, t, n in CONFIG_CASES],
+                         ids=[c[0] for c in CONFIG_CASES])
+def test_config_rejected(tmp_path, text, needles):
+    conf = tmp_path / "bad.conf"
+    conf.write_text(text)
+    out = tmp_path / "out"
+    out.mkdir()
+    header = out / "gains.h"
+    rest = [a for a in REST if True]
+    if "dt" in text:
+        rest = replace(rest, "--dt", None)
+    p = run_gaingen(["--config", conf] + rest + ["--json", "--header", header])
+    assert p.returncode == 2, p.stderr
+    assert p.stdout == "" and len(p.stderr.splitlines()) == 1
+    for n in needles:
+        assert n in p.stderr, f"{n!r} not in {p.stderr!r}"
+    assert str(conf) in p.stderr or "conflicts" in p.stderr
+    assert list(out.iterdir()) == []
+
+
+def test_no_output_requested():
+    p = run_gaingen(PHYS + REST)
+    assert p.returncode == 2 and "--json" in p.stderr and "--header" in p.stderr

@@ -1,0 +1,142 @@
+"""The generated header: compiles as C11 under the project's strict warnings (and the core's
+-Wconversion), instantiates every initializer, and agrees with the JSON to the bit."""
+import json
+import os
+import re
+import shlex
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import CONF, ROOT, run_gaingen
+from test_vs_wpimath import BASE, CONFIGS, to_args
+
+WARN = shlex.split(os.environ.get("WARN", "-Wall -Wextra -Werror -Wshadow -Wdouble-promotion"))
+CC = os.environ.get("CC", "gcc")
+F32_FIELDS = ["dt_s", "ad", "bd", "kalman_k", "lqr_k", "ff_r", "ff_rprev", "u_max", "r_max", "enc_vel"]
+F32_JSON = {"dt_s": "dt", "ad": "Ad", "bd": "Bd", "kalman_k": "kalman_K", "lqr_k": "lqr_K",
+            "ff_r": "ff_r", "ff_rprev": "ff_rprev", "u_max": "u_max", "r_max": "r_max",
+            "enc_vel": "enc_vel"}
+Q_COEFS = ["ad", "bd", "kalman_k", "lqr_k", "ff_r", "ff_rprev", "enc_vel"]
+
+
+def generate(tmp_path, args):
+    header = tmp_path / "fw_gains.h"
+    p = run_gaingen(list(args) + ["--header", header, "--json"])
+    assert p.returncode == 0, p.stderr
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["fw_gains.h"], "temp file left behind"
+    return header, json.loads(p.stdout)
+
+
+def c_program(header, rates):
+    lines = ["#include <inttypes.h>", "#include <stdio.h>", f'#include "{header}"', "",
+             "int main(void) {"]
+    for hz in rates:
+        lines += [f"#if !defined(FW_GAINS_HAVE_{hz}HZ) || FW_GAINS_HAVE_{hz}HZ != 1",
+                  f"#error FW_GAINS_HAVE_{hz}HZ", "#endif",
+                  f"    const fw_gains_f32 f{hz} = FW_GAINS_F32_{hz}HZ_INIT;",
+                  f"    const fw_gains_q q{hz} = FW_GAINS_Q_{hz}HZ_INIT;",
+                  f"    const fw_gains_f32 g{hz} = FW_GAINS_F32_INIT_HZ({hz});",
+                  f"    const fw_gains_q r{hz} = FW_GAINS_Q_INIT_HZ({hz});"]
+        for f in F32_FIELDS:
+            lines.append(f'    printf("{hz} f32 {f} %a %d\\n", (double)f{hz}.{f}, f{hz}.{f} == g{hz}.{f});')
+        lines.append(f'    printf("{hz} q vel_frac %d\\n", (int)q{hz}.vel_frac);')
+        lines.append(f'    printf("{hz} q volt_frac %d\\n", (int)q{hz}.volt_frac);')
+        lines.append(f'    printf("{hz} q u_max %" PRId32 "\\n", q{hz}.u_max);')
+        lines.append(f'    printf("{hz} q r_max %" PRId32 "\\n", q{hz}.r_max);')
+        for c in Q_COEFS:
+            lines.append(f'    printf("{hz} q {c} %" PRId32 " %d %d\\n", q{hz}.{c}.mul, '
+                         f'(int)q{hz}.{c}.shift, q{hz}.{c}.mul == r{hz}.{c}.mul);')
+    lines += ['    printf("hash %08" PRIx32 "\\n", (uint32_t)FW_GAINS_HASH);',
+              '    printf("cpr %lu\\n", (unsigned long)FW_GAINS_COUNTS_PER_REV);',
+              "    return 0;", "}"]
+    return "\n".join(lines) + "\n"
+
+
+def fnv1a32(text):
+    h = 2166136261
+    for b in text.encode():
+        h = ((h ^ b) * 16777619) & 0xFFFFFFFF
+    return h
+
+
+def canonical_from_json(inputs):
+    """The documented canonical input text (tools/gaingen/README.md), rebuilt from the echo."""
+    def num(v):
+        return repr(float(v)).removesuffix(".0") if float(v).is_integer() else repr(float(v))
+    out = []
+    for k, v in inputs.items():
+        if k == "dt":
+            v = ",".join(num(x) for x in v)
+        elif isinstance(v, float) or (isinstance(v, int) and k not in ("motor_count", "counts_per_rev")):
+            v = num(v)
+        out.append(f"{k}={v}\n")
+    return "".join(out)
+
+
+HEADER_CONFIGS = [("tutorial-config", ["--config", str(CONF)])] + [
+    (n, to_args({**BASE, **c})) for n, c in CONFIGS if n in ("vortex-three-rates", "sysid-kv0",
+                                                             "romi", "rs550-10v")]
+
+
+@pytest.mark.parametrize("args", [a for _, a in HEADER_CONFIGS], ids=[n for n, _ in HEADER_CONFIGS])
+def test_header_compiles_and_matches_json(tmp_path, args):
+    header, js = generate(tmp_path, args)
+    text = header.read_text()
+    assert "generated" in text and "do not edit" in text
+    for k, v in js["inputs"].items():
+        assert f" *   {k}=" in text, f"input {k} not in the banner"
+    src = tmp_path / "use_gains.c"
+    src.write_text(c_program(header, list(js["rates"])))
+    exe = tmp_path / "use_gains"
+    cmd = [CC, "-std=c11", *WARN, "-Wconversion", "-Wsign-conversion", "-pedantic-errors",
+           f"-I{ROOT / 'firmware/control'}", str(src), "-o", str(exe)]
+    subprocess.run(cmd, check=True, cwd=tmp_path)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    seen = {}
+    for line in out.splitlines():
+        parts = line.split()
+        seen[tuple(parts[:3]) if parts[0] not in ("hash", "cpr") else (parts[0],)] = parts[3:] or parts[1:]
+    for hz, rate in js["rates"].items():
+        for f in F32_FIELDS:
+            val, same = seen[(hz, "f32", f)]
+            want = rate[F32_JSON[f]]
+            want = want[0][0] if isinstance(want, list) else want
+            assert float.fromhex(val) == float(np.float32(want)), (hz, f)
+            assert same == "1"
+        fx = rate["fixed"]
+        for k in ("vel_frac", "volt_frac", "u_max", "r_max"):
+            assert int(seen[(hz, "q", k)][0]) == fx[k], (hz, k)
+        for c in Q_COEFS:
+            mul, shift, same = seen[(hz, "q", c)]
+            assert (int(mul), int(shift)) == (fx[c]["mul"], fx[c]["shift"]), (hz, c)
+            assert same == "1"
+    assert seen[("hash",)] == [js["hash"][2:]]
+    assert int(seen[("cpr",)][0]) == js["inputs"]["counts_per_rev"]
+    assert js["hash"] == "0x%08x" % fnv1a32(canonical_from_json(js["inputs"]))
+    rates_in_header = re.findall(r"#define FW_GAINS_HAVE_(\d+)HZ 1", text)
+    assert rates_in_header == list(js["rates"])
+
+
+def test_hash_tracks_inputs():
+    def h(extra):
+        p = run_gaingen(["--config", CONF, "--json"] + extra)
+        assert p.returncode == 0, p.stderr
+        return json.loads(p.stdout)["hash"]
+    base = h([])
+    assert h([]) == base  # deterministic
+    assert h(["--counts-per-rev", "4096"]) != base
+    assert h(["--input-delay", "0.001"]) != base
+    assert h(["--motor", "neo"]) == base  # same motor, other spelling: same inputs
+
+
+def test_make_gains_outputs():
+    """build/gen/fw_gains.h and flywheel.json exist (the suite depends on them) and agree."""
+    gen_h, gen_json = ROOT / "build/gen/fw_gains.h", ROOT / "build/gen/flywheel.json"
+    js = json.loads(gen_json.read_text())
+    fresh = run_gaingen(["--config", CONF, "--json"])
+    assert json.loads(fresh.stdout) == js
+    text = gen_h.read_text()
+    assert f"#define FW_GAINS_HASH {js['hash']}u" in text
+    assert "FW_GAINS_HAVE_50HZ 1" in text and "FW_GAINS_HAVE_1000HZ 1" in text
