@@ -74,11 +74,13 @@ hal_status hal_tick_start(uint32_t hz) {
 }
 
 bool hal_tick_pending(void) {
-    /* Lockstep: simulated time stands still while the handler runs. */
-    if (!sim_hal_state.realtime || sim_hal_state.next_deadline_ns == 0) {
+    /* Lockstep: simulated time stands still while the handler runs. Real time: the handler
+     * itself has run a whole period (a late start, the host's scheduling, is a deadline miss
+     * counted by the loop, not an overrun of the firmware). */
+    if (!sim_hal_state.realtime || sim_hal_state.tick_hz == 0) {
         return false;
     }
-    return sim_os_mono_ns() >= sim_hal_state.next_deadline_ns;
+    return sim_os_mono_ns() - sim_hal_state.tick_start_ns >= 1000000000ull / sim_hal_state.tick_hz;
 }
 
 /* ---- hal_clock.h ---- */

@@ -27,7 +27,7 @@ typedef struct sim_hal {
     uint64_t tx_frames;
     uint32_t tick_hz; /* 0 until hal_tick_start() */
     bool realtime;
-    uint64_t next_deadline_ns; /* real time mode: when the next tick is due */
+    uint64_t tick_start_ns; /* real time mode: when the running tick handler started */
     hal_motor_idle idle;
     bool bridge_on;
     int32_t duty_q15;

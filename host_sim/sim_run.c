@@ -123,6 +123,7 @@ static void sim_tick(sim_runner *r) {
             }
         }
     }
+    sim_hal_state.tick_start_ns = cfg->mode == SIM_MODE_REALTIME ? sim_os_mono_ns() : 0;
     fw_isr_tick();
     if (sim_hal_watchdog_expired()) {
         /* A real MCU resets here and comes back with the bridge off. */
@@ -261,9 +262,6 @@ int sim_run(const sim_config *cfg) {
     const uint64_t end_ticks =
         cfg->duration_s > 0.0 ? (uint64_t)(cfg->duration_s * 1000.0 + 0.5) : UINT64_MAX;
     const uint64_t start_ns = sim_os_mono_ns();
-    if (realtime) {
-        sim_hal_state.next_deadline_ns = start_ns + 1000000u;
-    }
     while (r.ticks < end_ticks && !r.stop && !sim_os_stop_requested()) {
         if (!realtime) {
             sim_tick(&r);
@@ -276,7 +274,6 @@ int sim_run(const sim_config *cfg) {
         r.deadline_misses += n - 1;
         /* Catch up: simulated time stays locked to the wall clock. */
         for (uint64_t i = 0; i < n && r.ticks < end_ticks && !r.stop; i++) {
-            sim_hal_state.next_deadline_ns = start_ns + (r.ticks + 2u) * 1000000u;
             sim_tick(&r);
         }
     }

@@ -58,3 +58,27 @@ HOST_BINS += $(SIM_HOST_BINS) $(HOST_BIN)/flywheel-sim
 
 .PHONY: sim test-sim test-sim-plant bench-sim run
 sim: $(SIM_HOST_BINS) $(HOST_BIN)/flywheel-sim
+
+# ---- tests ----
+TEST_SUITES += test-sim-plant test-sim
+WITH_VCAN := host_sim/with-vcan
+
+test-sim-plant: $(SIM_TBIN)/flywheel-sim-float-50
+	SIM_BIN_DIR=$(SIM_TBIN) $(PY) -m pytest -q tests/sim/plant
+
+# One VM boot (here) for the whole CAN session.
+test-sim: $(SIM_TEST_BINS)
+	SIM_BIN_DIR=$(SIM_TBIN) $(WITH_VCAN) $(PY) -m pytest -q tests/sim/can
+
+# ---- make run: the README's main command ----
+RUN_DIR := $(BUILD)/run
+run: bootstrap $(HOST_BIN)/flywheel-sim
+	@mkdir -p $(RUN_DIR)
+	PY=$(PY) SIM=$(HOST_BIN)/flywheel-sim $(WITH_VCAN) host_sim/run-demo $(RUN_DIR)
+	@$(PY) tools/plot_run.py $(RUN_DIR)
+
+# ---- benches ----
+BENCHES += bench-sim
+bench-sim: $(HOST_BIN)/flywheel-sim-float-1000
+	@mkdir -p $(BUILD)/bench
+	$(WITH_VCAN) host_sim/bench-sim $< $(BUILD)/bench

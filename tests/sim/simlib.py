@@ -1,0 +1,119 @@
+"""Helpers for the host_sim tests: build scripted-roboRIO files, run flywheel-sim, read its
+CSV and stats. Frames are packed here from docs/can-protocol.md (independently of the C code);
+decoding of the firmware's frames uses cantools with docs/flywheel.dbc."""
+import csv
+import json
+import math
+import os
+import pathlib
+import struct
+import subprocess
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN_DIR = pathlib.Path(os.environ.get("SIM_BIN_DIR", ROOT / "build/tests/sim/bin"))
+WORK = ROOT / "build/tests/sim/work"
+DBC = ROOT / "docs/flywheel.dbc"
+VARIANTS = ["float-50", "float-1000", "fixed-50", "fixed-1000"]
+IFACE = os.environ.get("SIM_IFACE", "vcan0")
+
+HEARTBEAT_ID = 0x01011840
+HB_ENABLED = 1 << 1
+HB_SYSWATCHDOG = 1 << 4
+STATE_DISABLED, STATE_ENABLED, STATE_FAULT = 0, 1, 2
+
+
+def frc_id(api_class, api_index, device, device_type=2, manufacturer=8):
+    return ((device_type & 0x1F) << 24 | (manufacturer & 0xFF) << 16 | (api_class & 0x3F) << 10
+            | (api_index & 0xF) << 6 | (device & 0x3F))
+
+
+def setpoint_id(dev):
+    return frc_id(1, 0, dev)
+
+
+def command_id(dev):
+    return frc_id(1, 1, dev)
+
+
+def status0_id(dev):
+    return frc_id(2, 0, dev)
+
+
+def status1_id(dev):
+    return frc_id(2, 1, dev)
+
+
+def frame(can_id, data=b""):
+    return "%08X#%s" % (can_id, bytes(data).hex().upper())
+
+
+def heartbeat(enabled=True, watchdog=True):
+    flags = (HB_ENABLED if enabled else 0) | (HB_SYSWATCHDOG if watchdog else 0)
+    return frame(HEARTBEAT_ID, bytes([0, 0, 0, 0, flags, 0, 0, 0]))
+
+
+def setpoint(dev, rad_s):
+    return frame(setpoint_id(dev), struct.pack("<f", rad_s))
+
+
+class Script:
+    """Scripted roboRIO (see host_sim/sim_script.h): 'T ID#DATA' or 'T0-T1/P ID#DATA'."""
+
+    def __init__(self):
+        self.lines = []
+
+    def at(self, t_ms, fr):
+        self.lines.append("%d %s" % (t_ms, fr))
+        return self
+
+    def every(self, t0_ms, t1_ms, period_ms, fr):
+        self.lines.append("%d-%s/%d %s" % (t0_ms, "end" if t1_ms is None else str(t1_ms), period_ms, fr))
+        return self
+
+    def write(self, path):
+        path.write_text("\n".join(self.lines) + "\n")
+        return path
+
+
+def standard_script(dev=0, r=400.0, t_sp=100, hb_until=None, sp_until=None):
+    """Heartbeat (enabled, watchdog) every 20 ms from 0, setpoint r every 20 ms from t_sp."""
+    return Script().every(0, hb_until, 20, heartbeat()).every(t_sp, sp_until, 20, setpoint(dev, r))
+
+
+def sim_bin(variant):
+    p = BIN_DIR / ("flywheel-sim-" + variant)
+    assert p.exists(), "%s missing: run `make test-sim` (it builds the binaries)" % p
+    return str(p)
+
+
+def run_sim(name, variant, script, duration_s, extra=(), device=0, timeout=300):
+    """Run one lockstep simulation to completion; return (rows, stats)."""
+    WORK.mkdir(parents=True, exist_ok=True)
+    spath = script.write(WORK / (name + ".script"))
+    log = WORK / (name + ".csv")
+    stats = WORK / (name + ".json")
+    cmd = [sim_bin(variant), "--mode", "lockstep", "--interface", IFACE, "--device", str(device),
+           "--script", str(spath), "--duration", str(duration_s), "--log", str(log), "--stats", str(stats),
+           "--quiet"] + list(extra)
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    assert p.returncode == 0, "flywheel-sim failed (%d): %s" % (p.returncode, p.stderr)
+    return read_csv(log), json.loads(stats.read_text())
+
+
+def read_csv(path):
+    with open(path) as f:
+        rd = csv.DictReader(f)
+        rows = [{k: float(v) for k, v in r.items()} for r in rd]
+    assert rows, "empty log " + str(path)
+    return rows
+
+
+def col(rows, key):
+    return [r[key] for r in rows]
+
+
+def first_t(rows, pred):
+    for r in rows:
+        if pred(r):
+            return r["t"]
+    return math.nan
