@@ -3,6 +3,7 @@ output and exit status passed through. One VM boot runs guest_checks.sh; every v
 made here from what it recorded, against can-utils / iproute2 output and the inputs we gave."""
 import json
 import os
+import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -30,6 +31,8 @@ def guest(tmp_path_factory):
     assert prep.returncode == 0, prep.stderr.decode()
     base = REPO / "build" / "tests" / "vcan"
     base.mkdir(parents=True, exist_ok=True)
+    for old in base.glob("run.*"):  # earlier sessions' records
+        shutil.rmtree(old, ignore_errors=True)
     work = Path(subprocess.check_output(["mktemp", "-d", str(base / "run.XXXXXX")], text=True).strip())
     r = run([str(WITH_VCAN), "bash", str(REPO / "tests/vcan/guest_checks.sh"), *ARGS],
             env_extra={"WITH_VCAN": "vm", "WITH_VCAN_TEST_ENV": TEST_ENV,
