@@ -81,3 +81,27 @@ def test_filter_comparison_bad_log(tmp_path, gaingen, config):
     assert p.returncode == 2
     assert len(p.stderr.strip().splitlines()) == 1
     assert "missing column for true" in p.stderr
+
+
+def test_filter_comparison_on_flywheel_sim(sim, gaingen, config, tmp_path):
+    """The tutorial's graph from flywheel-sim's own closed loop (firmware over vcan, lockstep,
+    four balls): the encoder-trusting tuning follows the first ball, the model-trusting one
+    barely sees it."""
+    from types import SimpleNamespace
+
+    import demo
+
+    log, why = demo.sim_shooter(SimpleNamespace(sim=sim), str(tmp_path))
+    assert log is not None, why
+    every = int(round(json.loads(run([gaingen, "--config", config, "--json"]).stdout)["dt"]
+                      / 0.001))  # flywheel-sim logs every 1 ms tick; the loop runs at dt
+    p = run([PY, FILTERS, log, "--config", config, "--gaingen", gaingen, "--every",
+             str(every), "--json", "--plot", str(tmp_path / "f.png")])
+    out = p.stdout.strip().splitlines()
+    t_dip = float(out[0].split("first dip at t = ")[1].split()[0])
+    assert demo.BALLS[0] <= t_dip <= demo.BALLS[0] + every * 0.001 + 1e-9
+    rep = json.loads(out[-1])
+    fast, slow = rep[1], rep[0]
+    assert fast["lag_s"] is not None and fast["lag_s"] <= 0.05
+    assert slow["lag_s"] is None or slow["lag_s"] > fast["lag_s"]
+    assert fast["dip_seen"] > 0.5 > slow["dip_seen"]

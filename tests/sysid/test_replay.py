@@ -132,7 +132,7 @@ def test_sysid_demo_runs(sim, gaingen, config, replay_bin, tmp_path):
 
     out = tmp_path / "demo"
     p = run([PY, os.path.join(ROOT, "tools/sysid/demo.py"), "--out", str(out), "--config",
-             config, "--gaingen", gaingen, "--sim", sim, "--replay", replay_bin])
+             config, "--gaingen", gaingen, "--sim", sim, "--replay", replay_bin, "--no-vm"])
     text = p.stdout
     for n in range(1, 7):
         assert f"sysid-demo: {n}." in text

@@ -2,10 +2,10 @@
 """filter_compare: the tutorial's Kalman tuning graph from a ball-shooter log.
 
   filter_compare.py LOG.csv [--config MECH.conf] [--gaingen BIN] [--tuning SX/SY ...]
-                    [--iir-tau S] [--median N] [--plot OUT.png] [--json]
+                    [--iir-tau S] [--median N] [--every N] [--plot OUT.png] [--json]
   filter_compare.py --synthesize OUT.csv [--config MECH.conf] [--gaingen BIN] [--seed N]
 
-The log needs t, the applied voltage, the measured velocity and the TRUE speed; column
+The log needs t, the voltage the controller applied, the measured velocity and the TRUE speed; column
 names are found among common spellings (see COLUMNS) or given with --col-*. Each filter
 runs over the measurements (the Kalman filters also use the voltage, as LinearSystemLoop's
 observer does); the lag of each to the first ball dip is printed.
@@ -99,17 +99,28 @@ def first_dip(t, true, recover_s=1.0, quiet_s=0.2):
     )
 
 
-def lag_to_dip(t, true, est, i_dip, window_s=0.5):
+def lag_to_dip(t, true, est, i_dip, window_s=0.5, full=None):
     """Lag of est at the first dip: from the ball (the true speed's drop) to when est has
     fallen by half the true dip's depth below its own value before the ball. Returns
-    (lag_s or None if it never does within window_s, fraction of the depth est shows)."""
+    (lag_s or None if it never does within window_s, fraction of the depth est shows).
+    full: (t, true) at the log's full rate when the filters run on every Nth row, so that
+    the depth is the true one, not what the slower rows happen to catch."""
     s = np.sign(true[i_dip - 1])
     j = np.nonzero(t <= t[i_dip] + window_s)[0][-1] + 1
     depth = s * (true[i_dip - 1] - np.min(s * true[i_dip:j]) * s)
+    t_ball = t[i_dip]
+    if full is not None:
+        tf, vf = full
+        w = (tf > t[i_dip - 1]) & (tf <= t[i_dip] + window_s)
+        depth = max(depth, float(s * true[i_dip - 1] - np.min(s * vf[w])))
+        # the ball itself: the biggest one-row drop between the two slower rows
+        k = np.nonzero((tf >= t[i_dip - 1]) & (tf <= t[i_dip]))[0]
+        if k.size > 1:
+            t_ball = tf[k[1:]][int(np.argmin(s * np.diff(vf[k])))]
     drop = s * (est[i_dip - 1] - est[i_dip:j])
     seen = float(np.max(drop) / depth) if depth > 0 else 0.0
     hit = np.nonzero(drop >= 0.5 * depth)[0]
-    lag = float(t[i_dip + hit[0]] - t[i_dip]) if hit.size else None
+    lag = float(t[i_dip + hit[0]] - t_ball) if hit.size else None
     return lag, seen
 
 
@@ -206,9 +217,13 @@ def load(path, a):
 
 def run(a):
     log, names = load(a.log, a)
-    t = log.t
-    u, y, true = (log.cols[names[k]] for k in ("u", "y", "true"))
-    dt = log.dt()
+    sel = slice(None, None, a.every)
+    t = log.t[sel]
+    u, y, true = (log.cols[names[k]][sel] for k in ("u", "y", "true"))
+    if len(t) < 20:
+        raise sl.LogError(f"{a.log}: too few samples: {len(t)} after --every {a.every} "
+                          f"(need at least 20)")
+    dt = float(np.median(np.diff(t)))
     i_dip = first_dip(t, true)
     curves = []
     for tun in a.tuning:
@@ -222,7 +237,7 @@ def run(a):
     print(f"filter comparison on {a.log} ({len(t)} rows, dt {dt * 1000:g} ms); "
           f"first dip at t = {t[i_dip]:.4g} s")
     for name, est in curves:
-        lag, seen = lag_to_dip(t, true, est, i_dip)
+        lag, seen = lag_to_dip(t, true, est, i_dip, full=(log.t, log.cols[names["true"]]))
         err = est - true
         rms = float(np.sqrt(np.mean(err**2)))
         report.append({"filter": name, "lag_s": lag, "dip_seen": seen, "rms": rms})
@@ -230,19 +245,21 @@ def run(a):
         print(f"  {name:38s} lag to first dip {lag_txt}, shows {seen * 100:5.1f} % "
               f"of its depth, RMS vs true {rms:.3g} rad/s")
     if a.plot:
-        plot(a.plot, t, true, y, curves, report, i_dip, a.log)
+        plot(a.plot, t, true, y, curves, report, i_dip, a.log,
+             full=(log.t, log.cols[names["true"]]))
         print(f"  wrote {a.plot}")
     if a.json:
         print(json.dumps(report))
     return 0
 
 
-def plot(out, t, true, y, curves, report, i_dip, src):
+def plot(out, t, true, y, curves, report, i_dip, src, full=None):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    tf, vf = full if full is not None else (t, true)
     n = len(curves)
     cols = 2
     rows = (n + 1) // 2
@@ -253,7 +270,7 @@ def plot(out, t, true, y, curves, report, i_dip, src):
     for i, ((name, est), rep) in enumerate(zip(curves, report)):
         ax = fig.add_subplot(gs[i // cols, i % cols])
         ax.plot(t, y, color="0.75", lw=0.7, label="measured")
-        ax.plot(t, true, color="k", lw=1.0, label="true speed")
+        ax.plot(tf, vf, color="k", lw=1.0, label="true speed")
         ax.plot(t, est, color=colors[i % len(colors)], lw=1.2, label=name)
         ax.axvline(t[i_dip], color="tab:blue", lw=0.5, ls=":")
         lag = rep["lag_s"]
@@ -267,7 +284,8 @@ def plot(out, t, true, y, curves, report, i_dip, src):
     ax = fig.add_subplot(gs[rows, :])
     win = (t >= t[i_dip] - 0.05) & (t <= t[i_dip] + 0.25)
     ax.plot(t[win], y[win], color="0.7", lw=0.8, marker=".", ms=3, label="measured")
-    ax.plot(t[win], true[win], color="k", lw=1.4, label="true speed")
+    wf = (tf >= t[i_dip] - 0.05) & (tf <= t[i_dip] + 0.25)
+    ax.plot(tf[wf], vf[wf], color="k", lw=1.4, label="true speed")
     for i, (name, est) in enumerate(curves):
         ax.plot(t[win], est[win], color=colors[i % len(colors)], lw=1.2, label=name)
     ax.axvline(t[i_dip], color="tab:blue", lw=0.5, ls=":")
@@ -293,6 +311,8 @@ def main(argv=None):
     p.add_argument("--tuning", action="append", metavar="SX/SY")
     p.add_argument("--iir-tau", type=float, default=0.1)
     p.add_argument("--median", type=int, default=5)
+    p.add_argument("--every", type=int, default=1,
+                   help="use every Nth row (a 50 Hz controller logged at 1 kHz: 20)")
     p.add_argument("--plot")
     p.add_argument("--json", action="store_true")
     for k in ("u", "y", "true"):
@@ -317,6 +337,8 @@ def main(argv=None):
                 raise sl.LogError(f"--tuning: '{tun}' is not SX/SY (allowed: both > 0)")
         if not a.iir_tau > 0:
             raise sl.LogError(f"--iir-tau: {a.iir_tau:g} (allowed: > 0 s)")
+        if a.every < 1:
+            raise sl.LogError(f"--every: {a.every} (allowed: >= 1 rows)")
         if a.median < 1:
             raise sl.LogError(f"--median: {a.median} (allowed: >= 1 samples)")
         return run(a)

@@ -13,7 +13,9 @@
    flywheel (same motor table, J, gearing, friction, encoder), stepping to 400 rad/s.
    flywheel-replay reads its whole input before answering, so each control step re-runs
    it on the history so far (the loop is deterministic, so this is exact).
-6. the filter comparison plot on a shooter log.
+6. the filter comparison plot on a shooter log: flywheel-sim's closed loop in lockstep over
+   vcan (host_sim/with-vcan; a VM where the kernel has no vcan), or a synthesized one with
+   --no-vm or when that fails (the demo says which).
 """
 
 import argparse
@@ -134,6 +136,45 @@ def closed_loop(replay_bin, gains_json, rate, seconds, r_set, plant_params, cpr)
     return t, np.array(ws), np.array(xs), np.array(us)
 
 
+# The closed-loop shooter session for flywheel-sim: roboRIO heartbeat (enabled, system
+# watchdog set) every 20 ms and a 400 rad/s setpoint (float32 LE 0x43C80000) every 20 ms from
+# 0.1 s; IDs from docs/can-protocol.md. Four balls, as in the tutorial's graph.
+SHOOTER_SCRIPT = "0-end/20 01011840#0000000012000000\n100-end/20 02080400#0000C843\n"
+BALLS = (1.5, 2.3, 3.1, 3.9)
+
+
+def sim_shooter(a, out):
+    """Record the shooter log with flywheel-sim in lockstep over vcan (host_sim/with-vcan,
+    which boots a VM when the kernel has no vcan). Returns (path or None, why not)."""
+    wv = os.path.join(ROOT, "host_sim", "with-vcan")
+    if not os.access(wv, os.X_OK):
+        return None, f"{wv} missing"
+    script = os.path.join(out, "shooter.script")
+    open(script, "w").write(SHOOTER_SCRIPT)
+    log = os.path.join(out, "shooter-sim.csv")
+    args = [wv, a.sim, "--mode", "lockstep", "--script", script, "--duration", "5", "--log",
+            log, "--quiet"]
+    for k, v in PLANT.items():
+        args += [f"--{k}", str(v)]
+    for b in BALLS:
+        args += ["--ball", str(b)]
+    t0 = time.time()
+    try:
+        # the VM shares the project tree; an output directory elsewhere must be made writable
+        rw = ":".join(x for x in (os.environ.get("WITH_VCAN_RW", ""), os.path.abspath(out)) if x)
+        env = dict(os.environ, WITH_VCAN_RW=rw)
+        p = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=600, env=env)
+    except subprocess.TimeoutExpired:
+        return None, "flywheel-sim over vcan timed out"
+    if p.returncode != 0 or not os.path.exists(log):
+        last = (p.stderr.strip().splitlines() or ["no message"])[-1]
+        return None, f"flywheel-sim over vcan failed (exit {p.returncode}: {last})"
+    step(f"6. shooter log recorded by flywheel-sim --mode lockstep over vcan "
+         f"({time.time() - t0:.0f} s, host_sim/with-vcan): {log}, balls at "
+         f"{', '.join(f'{b:g}' for b in BALLS)} s")
+    return log, ""
+
+
 def summarize(t, w, r_set, t0=0.1):
     band = 0.01 * r_set
     outside = np.nonzero(np.abs(w - r_set) > band)[0]
@@ -149,6 +190,8 @@ def main():
     ap.add_argument("--gaingen", default="build/host/bin/gaingen")
     ap.add_argument("--sim", default="build/host/bin/flywheel-sim")
     ap.add_argument("--replay", default="build/host/bin/flywheel-replay")
+    ap.add_argument("--no-vm", action="store_true",
+                    help="synthesize the shooter log instead of running flywheel-sim over vcan")
     a = ap.parse_args()
     out = a.out
     os.makedirs(out, exist_ok=True)
@@ -208,12 +251,18 @@ def main():
          f"plant with the simulator's parameters; trace {loop_csv}")
     print("\n".join(lines))
 
-    shooter = os.path.join(out, "shooter.csv")
-    sh([py, os.path.join(ROOT, "tools", "filter_compare", "filter_compare.py"), "--synthesize",
-        shooter, "--config", a.config, "--gaingen", a.gaingen])
+    fc = os.path.join(ROOT, "tools", "filter_compare", "filter_compare.py")
     fpng = os.path.join(out, "filters.png")
-    cmp_out = sh([py, os.path.join(ROOT, "tools", "filter_compare", "filter_compare.py"),
-                  shooter, "--config", a.config, "--gaingen", a.gaingen, "--plot", fpng])
+    shooter, every, why = None, 1, ""
+    if not a.no_vm:
+        shooter, why = sim_shooter(a, out)
+        every = int(round(g0["dt"] / 0.001))  # the firmware's control period in 1 ms rows
+    if shooter is None:
+        shooter = os.path.join(out, "shooter-synth.csv")
+        sh([py, fc, "--synthesize", shooter, "--config", a.config, "--gaingen", a.gaingen])
+        step(f"6. shooter log synthesized (numpy plant, filter_compare --synthesize): {why}")
+    cmp_out = sh([py, fc, shooter, "--config", a.config, "--gaingen", a.gaingen, "--every",
+                  str(every), "--plot", fpng])
     step("6. " + cmp_out.rstrip())
     step(f"done in {time.time() - t_start:.1f} s; plots {png} and {fpng}")
 
