@@ -103,3 +103,28 @@ fuzz: $(FUZZ_DIR)/fuzz-frames-$(FUZZ_VARIANT)
 	@mkdir -p $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) $(FUZZ_DIR)/artifacts
 	$< -timeout=10 -artifact_prefix=$(FUZZ_DIR)/artifacts/ $(FUZZ_ARGS) \
 	    $(FUZZ_DIR)/corpus-$(FUZZ_VARIANT) tests/fuzz/corpus
+
+# ---- no soft-float in the fixed build's ISR call graph on an FPU-less Cortex-M3 ----
+# Both rates; the float adapter is the positive control (the checker must flag it).
+FW_APP_M3_CC := arm-none-eabi-gcc
+FW_APP_M3_OBJDUMP := arm-none-eabi-objdump
+FW_APP_M3_FLAGS := -std=c11 $(CORE_WARN) -O2 -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -ffunction-sections
+
+define fw_app_m3_variant
+$(APP_TEST_DIR)/m3-$(2)/%.o: %.c $(APP_TEST_DEPS)
+	@mkdir -p $$(@D)
+	$(FW_APP_M3_CC) $(FW_APP_M3_FLAGS) $(call fw_app_cppflags,$(2)) -c $$< -o $$@
+APP_M3_OBJS_$(2) := $(patsubst %.c,$(APP_TEST_DIR)/m3-$(2)/%.o,$(FW_CORE_SRCS))
+APP_M3_CTL_$(2)_fixed := $(patsubst %.c,$(APP_TEST_DIR)/m3-$(2)/%.o,$(FW_CTL_SRC_fixed))
+APP_M3_CTL_$(2)_float := $(patsubst %.c,$(APP_TEST_DIR)/m3-$(2)/%.o,$(FW_CTL_SRC_float))
+endef
+$(foreach r,$(FW_APP_RATES),$(eval $(call fw_app_m3_variant,fixed,$(r))))
+
+.PHONY: test-app-softfloat
+TEST_SUITES += test-app-softfloat
+test-app-softfloat: $(foreach r,$(FW_APP_RATES),$(APP_M3_OBJS_$(r)) $(APP_M3_CTL_$(r)_fixed) $(APP_M3_CTL_$(r)_float))
+	$(foreach r,$(FW_APP_RATES),$(PY) tests/app/softfloat_callgraph.py $(FW_APP_M3_OBJDUMP) \
+	    $(APP_M3_OBJS_$(r)) $(APP_M3_CTL_$(r)_fixed) && \
+	  ! $(PY) tests/app/softfloat_callgraph.py $(FW_APP_M3_OBJDUMP) \
+	    $(APP_M3_OBJS_$(r)) $(APP_M3_CTL_$(r)_float) 2>/dev/null && \
+	  echo "softfloat: $(r) Hz fixed build clean; the float build is flagged (control)" && ) true

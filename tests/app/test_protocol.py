@@ -389,3 +389,69 @@ def test_overrun_and_encoder_faults_decoded(fw, db):
     alive(fw, db, 200.0, 60)
     s0 = fw.last(db, "Status0")
     assert s0["State"] == 1 and s0["FaultEncoder"] == 0 and s0["FaultOverrun"] == 0
+
+
+# ---- docs/can-protocol.md agrees with the DBC and the firmware ----
+
+DOC = os.path.join(ROOT, "docs", "can-protocol.md")
+
+
+def doc_text():
+    with open(DOC) as f:
+        return f.read()
+
+
+def test_doc_frame_table_matches_dbc(db):
+    rows = {}
+    for line in doc_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 8 and cells[4].startswith("0x") and cells[1].isdigit():
+            rows[cells[0]] = cells
+    names = {"velocity setpoint": "Setpoint", "command": "Command",
+             "identity request": "IdentityRequest", "status 0": "Status0",
+             "status 1": "Status1", "identity": "Identity"}
+    assert set(rows) == set(names)
+    for doc_name, dbc_name in names.items():
+        _, cls, idx, api_id, fid, _, dlc, _ = rows[doc_name]
+        msg = db.get_message_by_name(dbc_name)
+        assert int(fid, 16) == msg.frame_id == frc_id(2, 8, int(cls), int(idx), 0), doc_name
+        assert int(api_id, 16) == (int(cls) << 4 | int(idx)), doc_name
+        assert int(dlc) == msg.length, doc_name
+
+
+def test_doc_cansend_examples_do_what_they_say(db):
+    sends = {}
+    for line in doc_text().splitlines():
+        parts = line.split("#", 2)
+        if line.startswith("cansend vcan0 ") and len(parts) >= 2:
+            fid, rest = line[len("cansend vcan0 "):].split("#", 1)
+            data = rest.split()[0] if rest.split() and not rest.startswith(" ") else ""
+            sends.setdefault(int(fid, 16), []).append(bytes.fromhex(data))
+    assert sends[0x01011840] == [bytes.fromhex("0000000012000000")]
+    h = Harness("fixed-1000")
+    h.send(0x01011840, sends[0x01011840][0])
+    (setpoint,) = sends[0x02080400]
+    h.send(0x02080400, setpoint)
+    h.tick()
+    assert h.tel()["state"] == 1 and h.tel()["r"] == pytest.approx(400.0)
+    disable, clear = sends[0x02080440]
+    h.send(0x02080440, disable)
+    h.tick()
+    assert h.tel()["state"] == 0
+    h.send(0x02080440, clear)
+    h.send(0x02080400, setpoint)
+    h.tick()
+    assert h.tel()["state"] == 1
+    h.send(0x02080480, sends[0x02080480][0])
+    h.tick()
+    assert h.decoded(db, "Identity")
+    h.send(0x0, sends[0x0][0])
+    h.tick()
+    assert h.tel()["state"] == 0
+    assert h.tel()["rejected"] == 0
+    h.close()
+    # the hand-decoded status 0 example
+    ex = bytes.fromhex("0080C7431A0A0100")
+    s = db.decode_message("Status0", ex)
+    assert s["EstimatedVelocity"] == 399.0 and s["AppliedVoltage"] == pytest.approx(2.586)
+    assert "399.0 rad/s, voltage 0x0a1a = 2586 mV, state 1" in doc_text().replace("\n", " ")
