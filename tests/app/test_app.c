@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdatomic.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -19,6 +20,7 @@
 #include "fw_app.h"
 #include "fw_ctl.h"
 #include "fw_gains_sel.h"
+#include "fw_rx_ring.h"
 #include "hal_mock.h"
 #include "hal_tick.h"
 
@@ -812,6 +814,38 @@ static void test_ring_full_disable_still_applies(void **state) {
     assert_int_equal(tel().state, ST_DISABLED); /* latched like a queued one */
 }
 
+static void test_ring_fifo_across_index_wrap(void **state) {
+    (void)state;
+    static fw_rx_ring ring;
+    fw_rx_ring_init(&ring);
+    /* indexes count modulo 2^32: start just below the wrap */
+    atomic_store(&ring.head, UINT32_MAX - 5u);
+    atomic_store(&ring.tail, UINT32_MAX - 5u);
+    hal_can_frame f = {0}, g;
+    uint32_t next_in = 0, next_out = 0;
+    for (unsigned round = 0; round < 5; round++) {
+        unsigned pushed = 0;
+        for (unsigned i = 0; i < 40; i++) {
+            f.id = next_in;
+            if (fw_rx_ring_push(&ring, &f)) {
+                next_in++;
+                pushed++;
+            }
+        }
+        assert_int_equal(pushed, FW_RX_RING_SIZE_TEST);
+        for (unsigned i = 0; i < 20; i++) {
+            assert_true(fw_rx_ring_pop(&ring, &g));
+            assert_int_equal(g.id, next_out++);
+        }
+        while (fw_rx_ring_pop(&ring, &g)) {
+            assert_int_equal(g.id, next_out++);
+        }
+    }
+    assert_int_equal(next_out, next_in);
+    assert_int_equal(fw_rx_ring_overflows(&ring), 5u * (40u - FW_RX_RING_SIZE_TEST));
+    assert_false(fw_rx_ring_pop(&ring, &g));
+}
+
 /* ---- status frames ---- */
 
 static void test_status_periods_default(void **state) {
@@ -961,6 +995,7 @@ int main(void) {
         cmocka_unit_test_setup(test_bad_heartbeat_does_not_refresh, setup),
         cmocka_unit_test_setup(test_ring_overflow_counted, setup),
         cmocka_unit_test_setup(test_ring_full_disable_still_applies, setup),
+        cmocka_unit_test_setup(test_ring_fifo_across_index_wrap, setup),
         cmocka_unit_test_setup(test_status_periods_default, setup),
         cmocka_unit_test_setup(test_status_periods_configured, setup),
         cmocka_unit_test_setup(test_status_contents, setup),
