@@ -43,6 +43,7 @@ typedef struct sim_runner {
     sim_os_frame expect[SIM_EXPECT_MAX];
     unsigned n_expect, expect_head;
     uint64_t script_tx, script_tx_dropped, script_lost, external_rx;
+    uint64_t script_to_fw; /* script frames sent that pass the firmware's filters */
     uint64_t deadline_misses;
     uint64_t ticks;
     bool stop; /* --watchdog-exit after an expiry */
@@ -57,8 +58,11 @@ static void sim_send_script_frame(const sim_os_frame *f, void *ctx) {
         return;
     }
     r->script_tx++;
-    if (sim_hal_filter_match(f->id) && r->n_expect < SIM_EXPECT_MAX) {
-        r->expect[r->n_expect++] = *f;
+    if (sim_hal_filter_match(f->id)) {
+        r->script_to_fw++;
+        if (r->n_expect < SIM_EXPECT_MAX) {
+            r->expect[r->n_expect++] = *f;
+        }
     }
 }
 
@@ -158,7 +162,8 @@ static void sim_write_stats(const sim_runner *r, double wall_s) {
              "%llu,\n"
              " \"kernel_drops\": %llu, \"error_frames\": %llu, \"frames_tx\": %llu, "
              "\"tx_dropped\": %u,\n"
-             " \"script_tx\": %llu, \"script_tx_dropped\": %llu, \"script_lost\": %llu,\n"
+             " \"script_tx\": %llu, \"script_to_fw\": %llu, \"script_tx_dropped\": %llu, "
+             "\"script_lost\": %llu,\n"
              " \"rejected_frames\": %u, \"rx_overflows\": %u, \"overruns\": %u, "
              "\"watchdog_expired\": %u,\n"
              " \"state\": %u, \"faults\": %u, \"omega_true\": %.4f}\n",

@@ -52,11 +52,14 @@ def test_flood_no_missed_step_every_drop_counted(variant):
     assert p.returncode == 0, err
     st = json.loads(stats.read_text())
     lost_before_sockets = softnet_drops() - sd0
-    # Every flood frame is accounted for: received, dropped by the socket (SO_RXQ_OVFL) or by
-    # the kernel backlog.
-    assert st["external_rx"] + st["kernel_drops"] + lost_before_sockets == FLOOD_N, st
-    # Every frame received reached the firmware's ring: rejected, or counted as an overflow.
-    assert st["rejected_frames"] + st["rx_overflows"] >= st["external_rx"]
+    # Every frame for this controller (the flood and the script's) is accounted for: received,
+    # dropped at the socket (SO_RXQ_OVFL) or in the kernel backlog.
+    assert st["frames_rx"] + st["kernel_drops"] + lost_before_sockets == FLOOD_N + st["script_to_fw"], st
+    assert st["kernel_drops"] > 0, "the small buffer should have overflowed"
+    # Every frame received went to the firmware: all but the script's valid frames must show up
+    # as rejected or as ring overflows.
+    bad = st["rejected_frames"] + st["rx_overflows"]
+    assert st["frames_rx"] - st["script_to_fw"] <= bad <= st["frames_rx"], st
     # No missed control step in lockstep, no overrun.
     step = 1000 // st["control_hz"]
     assert st["ticks"] > 0 and st["control_steps"] == st["ticks"] // step
