@@ -12,7 +12,7 @@
  * high rate on a heavy wheel (Ad ~ 0.9997, Kalman gain ~1e-3):
  *  - a correction K (y - xhat) below half an ulp of xhat (3e-5 rad/s at 500 rad/s) is
  *    rounded away, so the estimate sticks; the estimate is therefore kept as an unevaluated
- *    sum xhat + xhat_lo (double-float) and updated with error-free TwoSum additions;
+ *    sum xhat + xhat_lo (double-float) and updated with error-free Fast2Sum additions;
  *  - Ad rounded to float is a model error of 3e-8 * xhat per step that the slow filter
  *    integrates; the step uses ad_m1 = Ad - 1 instead, in the forms
  *      xhat' = xc + (ad_m1 xc + bd u)            (small increment added exactly)
@@ -29,20 +29,20 @@ void fw_loop_f32_reset(fw_loop_f32 *loop, float x0) {
     loop->u = 0.0f;
 }
 
-/* s + e = a + b exactly, s = fl(a + b) (Knuth's TwoSum: no precondition on |a|, |b|).
- * Needs IEEE single rounding of every operation: no -ffast-math, no excess precision. */
-static void fw_two_sum(float a, float b, float *s, float *e) {
-    const float t = a + b;
-    const float bv = t - a;
-    *e = (a - (t - bv)) + (b - bv);
-    *s = t;
-}
-
-/* hi + lo := (hi + lo) + d, renormalized so that |lo| <= ulp(hi) / 2. */
+/*
+ * hi + lo := (hi + lo) + d, renormalized so that |lo| <= ulp(hi) / 2.
+ * Two Fast2Sums (Dekker): s = fl(hi + d) with its rounding error e = (hi - s) + d, exact
+ * when |hi| >= |d| (the common case: d is a correction or a one-step increment); when
+ * |d| > |hi| the estimate is small and e is still within an ulp of the exact error.
+ * Needs IEEE single rounding of every operation: no -ffast-math, no excess precision
+ * (ISO C mode also keeps gcc from contracting into FMAs, which would be harmless).
+ */
 static void fw_df_add(float *hi, float *lo, float d) {
-    float s, e;
-    fw_two_sum(*hi, d, &s, &e);
-    fw_two_sum(s, e + *lo, hi, lo);
+    const float s = *hi + d;
+    const float t = *lo + ((*hi - s) + d);
+    const float h = s + t;
+    *lo = t - (h - s);
+    *hi = h;
 }
 
 static float fw_ad_m1(const fw_gains_f32 *g) {

@@ -22,15 +22,18 @@ void fw_loop_q_reset(fw_loop_q *loop, int32_t x0) {
  *   Differences y - xhat and r - xc are formed in int64 and saturated to int32: exact
  *   whenever |difference| < 2^31 LSB (2^(31 - vel_frac) rad/s), which covers every
  *   reference up to r_max; beyond that u is saturated anyway.
- *   Each coefficient term is rounded once to the output LSB (error <= 1/2 LSB) and
- *   clamped to +-2^61; the two- and three-term sums are int64 (< 2^63), then
- *   saturated: xhat to int32, u to +-u_max. Nothing wraps for any input.
+ *   Each coefficient term is rounded once to the output LSB (error <= 1/2 LSB) and is
+ *   at most 2^62 in magnitude (fw_q_mul). Sums: xhat + K e < 2^31 + 2^62; the u sum of
+ *   three terms uses saturating int64 adds; the predict sum ad xc + bd u < 2^62 + 2^62
+ *   because |u| <= u_max < 2^31. Then xhat saturates to int32 and u clamps to +-u_max.
+ *   Nothing wraps for any input or any gains.
  */
 int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t y) {
     const int32_t xc =
         fw_q_sat32((int64_t)loop->xhat + fw_q_mul(g->kalman_k, fw_q_sub_sat(y, loop->xhat)));
-    const int64_t usum = fw_q_mul(g->lqr_k, fw_q_sub_sat(r, xc)) + fw_q_mul(g->ff_r, r) -
-                         fw_q_mul(g->ff_rprev, loop->r_prev);
+    const int64_t usum = fw_q_add64_sat(
+        fw_q_add64_sat(fw_q_mul(g->lqr_k, fw_q_sub_sat(r, xc)), fw_q_mul(g->ff_r, r)),
+        -fw_q_mul(g->ff_rprev, loop->r_prev));
     const int32_t u = fw_q_clamp_sym(usum, g->u_max);
     loop->xhat = fw_q_sat32(fw_q_mul(g->ad, xc) + fw_q_mul(g->bd, u));
     loop->r_prev = r;

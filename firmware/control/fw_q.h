@@ -14,9 +14,6 @@
 
 #include "fw_gains.h"
 
-/* Largest magnitude of one term in an int64 sum of up to three terms: 3 * 2^61 < 2^63. */
-#define FW_Q_TERM_MAX ((int64_t)1 << 61)
-
 /* Saturate an int64 to int32: [INT32_MIN, INT32_MAX]. */
 static inline int32_t fw_q_sat32(int64_t v) {
     if (v > INT32_MAX) {
@@ -26,19 +23,6 @@ static inline int32_t fw_q_sat32(int64_t v) {
         return INT32_MIN;
     }
     return (int32_t)v;
-}
-
-/* Clamp an int64 to [-FW_Q_TERM_MAX, FW_Q_TERM_MAX] so that three such terms add without
- * overflow. A term this large is far outside every int32 format, so the final saturation
- * gives the same answer whenever the true sum is also out of range. */
-static inline int64_t fw_q_term(int64_t v) {
-    if (v > FW_Q_TERM_MAX) {
-        return FW_Q_TERM_MAX;
-    }
-    if (v < -FW_Q_TERM_MAX) {
-        return -FW_Q_TERM_MAX;
-    }
-    return v;
 }
 
 /* |v| as uint64_t, defined for every v including INT64_MIN (gives 2^63). */
@@ -69,11 +53,25 @@ static inline int64_t fw_q_rshift_round(int64_t v, unsigned shift) {
 /*
  * Apply a coefficient: round_half_away(c.mul * x / 2^c.shift), kept in int64.
  * Scaling and overflow: |c.mul| <= 2^31 and |x| <= 2^31, so |c.mul * x| <= 2^62 fits
- * int64 exactly. The result is clamped to +-FW_Q_TERM_MAX (only reachable with shift 0
- * or 1), so up to three results can be summed in int64 without overflow.
+ * int64 exactly, and so does the result (|result| <= 2^62, = 2^62 only for
+ * INT32_MIN * INT32_MIN at shift 0). Two results with one |x| < 2^31 add without
+ * overflow; otherwise add with fw_q_add64_sat().
  */
 static inline int64_t fw_q_mul(fw_qcoef c, int32_t x) {
-    return fw_q_term(fw_q_rshift_round((int64_t)c.mul * (int64_t)x, c.shift));
+    return fw_q_rshift_round((int64_t)c.mul * (int64_t)x, c.shift);
+}
+
+/* a + b saturated to [INT64_MIN, INT64_MAX]. Used where the true sum can reach 2^63;
+ * a saturated partial sum is >= 2^63 - 1 in magnitude, far beyond any int32 result, so
+ * a later term (|t| <= 2^62) cannot bring it back across the final int32 saturation. */
+static inline int64_t fw_q_add64_sat(int64_t a, int64_t b) {
+    if (b > 0 && a > INT64_MAX - b) {
+        return INT64_MAX;
+    }
+    if (b < 0 && a < INT64_MIN - b) {
+        return INT64_MIN;
+    }
+    return a + b;
 }
 
 /* a - b saturated to int32: exact whenever the true difference fits. */

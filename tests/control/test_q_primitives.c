@@ -107,12 +107,7 @@ static void test_rounding_is_symmetric(void **state) {
 static void check_mul(int32_t mul, uint8_t shift, int32_t x) {
     const fw_qcoef c = {mul, shift};
     const __int128 p = (__int128)mul * x;
-    int64_t want = (int64_t)roundl(ldexpl((long double)p, -(int)shift));
-    if (want > FW_Q_TERM_MAX) {
-        want = FW_Q_TERM_MAX;
-    } else if (want < -FW_Q_TERM_MAX) {
-        want = -FW_Q_TERM_MAX;
-    }
+    const int64_t want = (int64_t)roundl(ldexpl((long double)p, -(int)shift));
     const int64_t got = fw_q_mul(c, x);
     if (got != want) {
         fail_msg("fw_q_mul(%d >> %u, %d) = %lld, want %lld", mul, shift, x, (long long)got,
@@ -165,6 +160,19 @@ static void test_add_sub_clamp(void **state) {
     assert_int_equal(fw_q_clamp_sym(INT64_MIN, -5), 0);
 }
 
+static void test_add64_sat(void **state) {
+    (void)state;
+    const int64_t v[] = {INT64_MIN, INT64_MIN + 1,    -((int64_t)1 << 62), -1,       0,
+                         1,         (int64_t)1 << 62, INT64_MAX - 1,       INT64_MAX};
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+        for (size_t j = 0; j < sizeof v / sizeof v[0]; j++) {
+            const __int128 t = (__int128)v[i] + v[j];
+            const int64_t want = t > INT64_MAX ? INT64_MAX : t < INT64_MIN ? INT64_MIN : (int64_t)t;
+            assert_true(fw_q_add64_sat(v[i], v[j]) == want);
+        }
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sat32_boundaries),
@@ -174,6 +182,7 @@ int main(void) {
         cmocka_unit_test(test_mul_extremes),
         cmocka_unit_test(test_mul_pseudorandom),
         cmocka_unit_test(test_add_sub_clamp),
+        cmocka_unit_test(test_add64_sat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
