@@ -72,7 +72,7 @@ CASES = [
     ("counts-float", PHYS + REST + ["--counts-per-rev", "20.48"], ["--counts-per-rev", "20.48", "integer"]),
     ("unknown-flag", PHYS + REST + ["--qelm", "3"], ["--qelm", "unknown flag"]),
     ("flag-twice", PHYS + REST + ["--qelms", "3"], ["--qelms", "twice"]),
-    ("missing-value", PHYS + REST + ["--relms"], ["--relms", "twice"]),  # --relms given twice first
+    ("value-is-a-flag", replace(PHYS + REST, "--relms", None) + ["--relms", "--qelms", "3"], ["--relms", "missing value"]),
     ("value-missing-at-end", replace(PHYS + REST, "--relms", None) + ["--relms"], ["--relms", "missing value"]),
     ("config-missing-file", ["--config", "/nonexistent/flywheel.conf"], ["--config", "/nonexistent/flywheel.conf"]),
     # Plants so extreme the fixed-point build cannot hold their gains or limits.
@@ -144,3 +144,49 @@ def test_config_rejected(tmp_path, text, needles):
 def test_no_output_requested():
     p = run_gaingen(PHYS + REST)
     assert p.returncode == 2 and "--json" in p.stderr and "--header" in p.stderr
+
+
+# Inputs that pass the range checks but make WPILib's DARE preconditions fail in double
+# precision. robotpy must reject the same plant (live), and gaingen must say which flags and
+# quote WPILib's message.
+def _robotpy_rejects(kind, kv, ka, a, b):
+    from wpimath.controller import LinearQuadraticRegulator_1_1
+    from wpimath.estimator import KalmanFilter_1_1_1
+    from wpimath.system.plant import LinearSystemId
+    plant = LinearSystemId.identifyVelocitySystemRadians(kv, ka)
+    with pytest.raises(Exception) as exc:
+        if kind == "lqr":
+            LinearQuadraticRegulator_1_1(plant, [a], [b], 0.02)
+        else:
+            KalmanFilter_1_1_1(plant, [a], [b], 0.02)
+    return str(exc.value).splitlines()[0]
+
+
+DARE_CASES = [
+    # (id, argv overrides, robotpy check, needles)
+    ("unstabilizable", {"--kv": "0", "--ka": "1e300"}, ("lqr", 0.0, 1e300, 8.0, 12.0),
+     ["--kv/--ka", "ka 1e+300", "(A, B) pair was not stabilizable."]),
+    ("undetectable", {"--kv": "0", "--ka": "0.001", "--model-std": "1e-200"},
+     ("kf", 0.0, 0.001, 1e-200, 0.01),
+     ["--model-std 1e-200", "--kv/--ka", "(A, C) pair where Q = CᵀC was not detectable."]),
+    ("meas-noise-underflow", {"--kv": "0.02", "--ka": "0.001", "--meas-std": "1e-200"},
+     ("kf", 0.02, 0.001, 3.0, 1e-200), ["--meas-std 1e-200", "R was not positive definite."]),
+    ("effort-cost-underflow", {"--kv": "0.02", "--ka": "0.001", "--relms": "1e200"},
+     ("lqr", 0.02, 0.001, 8.0, 1e200), ["--relms 1e+200", "R was not positive definite."]),
+]
+
+
+@pytest.mark.parametrize("over,ref,needles", [c[1:] for c in DARE_CASES], ids=[c[0] for c in DARE_CASES])
+def test_dare_preconditions_from_cli(tmp_path, over, ref, needles):
+    wpilib_msg = _robotpy_rejects(*ref)
+    argv = REST
+    for flag, value in over.items():
+        argv = replace(argv, flag, value)
+    header = tmp_path / "gains.h"
+    p = run_gaingen(argv + ["--json", "--header", header])
+    assert p.returncode == 2 and p.stdout == "", p.stderr
+    assert len(p.stderr.splitlines()) == 1
+    for n in needles:
+        assert n in p.stderr, f"{n!r} not in {p.stderr!r}"
+    assert wpilib_msg in p.stderr  # WPILib's own words
+    assert list(tmp_path.iterdir()) == []

@@ -382,6 +382,16 @@ std::string model_flags(const Inputs &in) {
     return in.sysid ? "--kv/--ka" : "--motor/--motor-count/--moi/--gearing";
 }
 
+// The model inputs as given, for messages: "(kv 0, ka 1e+300)".
+std::string model_values(const Inputs &in) {
+    if (in.sysid) {
+        return "(kv " + fmt_num(in.kv) + ", ka " + fmt_num(in.ka) + ")";
+    }
+    return "(motor " + std::string(k_motors[in.motor].name) + " x" +
+           std::to_string(in.motor_count) + ", moi " + fmt_num(in.moi) + ", gearing " +
+           fmt_num(in.gearing) + ")";
+}
+
 // Largest frac in [0, k_max_frac] with headroom * limit * 2^frac <= INT32_MAX.
 int choose_frac(double limit, const std::string &what) {
     for (int f = k_max_frac; f >= 0; --f) {
@@ -420,24 +430,30 @@ QCoef quantize(double c, int in_frac, int out_frac, const std::string &what) {
          " is too large for fixed point (needs shift < 0; allowed |mul| <= 2^31-1, shift 0..62)");
 }
 
-void dare_fail(gg::DareError e, const std::string &who, const std::string &flags_q,
-               const std::string &flags_r, const std::string &flags_model) {
+// Names the inputs behind a DARE precondition failure. Q/R problems point at the cost or
+// noise flag; (A, B) at the model; (A, C) detectability at both (Q too small for A's modes).
+void dare_fail(gg::DareError e, const std::string &who, const std::string &flag_q,
+               const std::string &flag_r, const std::string &flag_model) {
     using gg::DareError;
     std::string f;
     switch (e) {
     case DareError::QNotSymmetric:
     case DareError::QNotPositiveSemidefinite:
-        f = flags_q;
+        f = flag_q;
         break;
     case DareError::RNotSymmetric:
     case DareError::RNotPositiveDefinite:
-        f = flags_r;
+        f = flag_r;
+        break;
+    case DareError::ACNotDetectable:
+        f = flag_q + " with " + flag_model;
         break;
     default:
-        f = flags_model;
+        f = flag_model;
         break;
     }
-    fail(f + ": " + who + ": " + gg::dare_error_text(e));
+    fail(f + ": " + who + ": " + gg::dare_error_text(e) +
+         " (allowed: a model and costs whose DARE is well posed in double precision)");
 }
 
 Gains compute(const Inputs &in) {
@@ -460,8 +476,8 @@ Gains compute(const Inputs &in) {
         b = in.gearing * kt / (r * in.moi);
     }
     if (!std::isfinite(a) || !std::isfinite(b) || b <= 0.0) {
-        fail(model_flags(in) + ": model gives A = " + fmt_num(a) + ", B = " + fmt_num(b) +
-             " (allowed: finite, B > 0)");
+        fail(model_flags(in) + " " + model_values(in) + ": model gives A = " + fmt_num(a) +
+             ", B = " + fmt_num(b) + " (allowed: finite, B > 0)");
     }
     g.a = gg::Mat::Constant(1, 1, a);
     g.b = gg::Mat::Constant(1, 1, b);
@@ -470,7 +486,8 @@ Gains compute(const Inputs &in) {
     g.u_max = in.max_voltage;
     g.r_max = a < 0.0 ? -b * g.u_max / a : k_r_max_cap_rad_s;
 
-    g.vel_frac = choose_frac(g.r_max, model_flags(in) + ": free speed r_max (rad/s)");
+    g.vel_frac = choose_frac(g.r_max, model_flags(in) + " " + model_values(in) +
+                                          ": free speed r_max (rad/s)");
     g.volt_frac = choose_frac(g.u_max, "--max-voltage");
     // Limits round toward zero: the fixed build never accepts more than the float one.
     g.q_u_max = static_cast<int32_t>(std::floor(std::ldexp(g.u_max, g.volt_frac)));
@@ -490,14 +507,15 @@ Gains compute(const Inputs &in) {
         gg::Mat ad_kf, qd;
         gg::discretize_aq(g.a, q_kf, dt, &ad_kf, &qd);
         if (!rt.ad.allFinite() || !rt.bd.allFinite() || !ad_kf.allFinite() || !qd.allFinite()) {
-            fail(model_flags(in) + ": A = " + fmt_num(a) + " at " + at +
+            fail(model_flags(in) + " " + model_values(in) + ": A = " + fmt_num(a) + " at " + at +
                  ": discretization is not finite (allowed: |A|*dt small enough for e^(|A|*dt))");
         }
 
         gg::Mat k;
         gg::DareError e = gg::lqr_gain(rt.ad, rt.bd, q_lqr, r_lqr, &k, &rt.lqr_s);
         if (e != gg::DareError::None) {
-            dare_fail(e, "LQR at " + at, "--qelms", "--relms", model_flags(in));
+            dare_fail(e, "LQR at " + at, "--qelms " + fmt_num(in.qelms),
+                      "--relms " + fmt_num(in.relms), model_flags(in) + " " + model_values(in));
         }
         if (in.input_delay > 0.0) {
             std::string why =
@@ -513,10 +531,12 @@ Gains compute(const Inputs &in) {
         e = gg::kalman_gain(ad_kf, g.c, qd, rd, &rt.kalman_k, &rt.kalman_p);
         if (e != gg::DareError::None) {
             if (e == gg::DareError::ABNotStabilizable) {
-                fail(model_flags(in) + ": Kalman filter at " + at +
+                fail(model_flags(in) + " " + model_values(in) + ": Kalman filter at " + at +
                      ": The (A, C) pair is not detectable.");
             }
-            dare_fail(e, "Kalman filter at " + at, "--model-std", "--meas-std", model_flags(in));
+            dare_fail(e, "Kalman filter at " + at, "--model-std " + fmt_num(in.model_std),
+                      "--meas-std " + fmt_num(in.meas_std),
+                      model_flags(in) + " " + model_values(in));
         }
         gg::plant_inversion(rt.ad, rt.bd, &rt.ff_r, &rt.ff_rprev);
         rt.enc_vel = 2.0 * M_PI / (static_cast<double>(in.counts_per_rev) * dt);
@@ -525,7 +545,8 @@ Gains compute(const Inputs &in) {
                                 &rt.kalman_k, &rt.kalman_p, &rt.ff_r,  &rt.ff_rprev};
         for (const gg::Mat *mp : all) {
             if (!mp->allFinite()) {
-                fail(at + ": gains are not finite for this model (" + model_flags(in) + ")");
+                fail(model_flags(in) + " " + model_values(in) + ": gains at " + at +
+                     " are not finite (allowed: a model whose gains fit in double precision)");
             }
         }
 
@@ -637,8 +658,14 @@ std::string json_doc(const Inputs &in, const Gains &g, uint32_t hash) {
 
 // A float literal that parses to exactly (float)v.
 std::string c_float(double v) {
+    const float f = static_cast<float>(v);
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(static_cast<float>(v)));
+    for (int prec = 6; prec <= 9; ++prec) { // shortest text that reads back as f
+        std::snprintf(buf, sizeof buf, "%.*g", prec, static_cast<double>(f));
+        if (std::strtof(buf, nullptr) == f) {
+            break;
+        }
+    }
     std::string s = buf;
     if (s.find_first_of(".en") == std::string::npos) {
         s += ".0";
@@ -680,26 +707,29 @@ std::string header_doc(const Inputs &in, const Gains &g, uint32_t hash) {
          "#define FW_GAINS_Q_INIT_HZ_(hz) FW_GAINS_Q_##hz##HZ_INIT\n";
     for (const Rate &r : g.rates) {
         const std::string hz = std::to_string(r.hz);
+        // One designated initializer per line; every line but the last continues the macro.
+        auto macro = [&s](const std::string &name, const std::vector<std::string> &fields) {
+            s += "#define " + name + " \\\n    { \\\n";
+            for (size_t i = 0; i < fields.size(); ++i) {
+                s += "        " + fields[i] + (i + 1 < fields.size() ? ", \\\n" : " \\\n");
+            }
+            s += "    }\n";
+        };
         s += "\n/* " + hz + " Hz, dt = " + fmt_num(r.dt) + " s */\n";
         s += "#define FW_GAINS_HAVE_" + hz + "HZ 1\n";
-        s += "#define FW_GAINS_F32_" + hz + "HZ_INIT                                       \\\n";
-        s += "    {.dt_s = " + c_float(r.dt) + ", .ad = " + c_float(r.ad(0, 0)) +
-             ", .bd = " + c_float(r.bd(0, 0)) + ",                 \\\n";
-        s += "     .kalman_k = " + c_float(r.kalman_k(0, 0)) +
-             ", .lqr_k = " + c_float(r.lqr_k(0, 0)) + ",                       \\\n";
-        s += "     .ff_r = " + c_float(r.ff_r(0, 0)) +
-             ", .ff_rprev = " + c_float(r.ff_rprev(0, 0)) + ",                      \\\n";
-        s += "     .u_max = " + c_float(g.u_max) + ", .r_max = " + c_float(g.r_max) +
-             ", .enc_vel = " + c_float(r.enc_vel) + "}\n";
-        s += "#define FW_GAINS_Q_" + hz + "HZ_INIT                                         \\\n";
-        s += "    {.vel_frac = " + std::to_string(g.vel_frac) +
-             ", .volt_frac = " + std::to_string(g.volt_frac) +
-             ", .u_max = " + std::to_string(g.q_u_max) + ", .r_max = " + std::to_string(g.q_r_max) +
-             ",            \\\n";
-        s += "     " + c_q("ad", r.q_ad) + ", " + c_q("bd", r.q_bd) + ", \\\n";
-        s += "     " + c_q("kalman_k", r.q_kalman_k) + ", " + c_q("lqr_k", r.q_lqr_k) + ", \\\n";
-        s += "     " + c_q("ff_r", r.q_ff_r) + ", " + c_q("ff_rprev", r.q_ff_rprev) + ", \\\n";
-        s += "     " + c_q("enc_vel", r.q_enc_vel) + "}\n";
+        macro("FW_GAINS_F32_" + hz + "HZ_INIT",
+              {".dt_s = " + c_float(r.dt), ".ad = " + c_float(r.ad(0, 0)),
+               ".bd = " + c_float(r.bd(0, 0)), ".kalman_k = " + c_float(r.kalman_k(0, 0)),
+               ".lqr_k = " + c_float(r.lqr_k(0, 0)), ".ff_r = " + c_float(r.ff_r(0, 0)),
+               ".ff_rprev = " + c_float(r.ff_rprev(0, 0)), ".u_max = " + c_float(g.u_max),
+               ".r_max = " + c_float(g.r_max), ".enc_vel = " + c_float(r.enc_vel)});
+        macro("FW_GAINS_Q_" + hz + "HZ_INIT",
+              {".vel_frac = " + std::to_string(g.vel_frac),
+               ".volt_frac = " + std::to_string(g.volt_frac),
+               ".u_max = " + std::to_string(g.q_u_max), ".r_max = " + std::to_string(g.q_r_max),
+               c_q("ad", r.q_ad), c_q("bd", r.q_bd), c_q("kalman_k", r.q_kalman_k),
+               c_q("lqr_k", r.q_lqr_k), c_q("ff_r", r.q_ff_r), c_q("ff_rprev", r.q_ff_rprev),
+               c_q("enc_vel", r.q_enc_vel)});
     }
     s += "\n#endif /* FW_GAINS_GENERATED_H */\n";
     return s;
