@@ -75,7 +75,7 @@ $(BUILD)/$(1)/flywheel.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(
 $(BUILD)/$(1)/fil.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(FIL_TARGET_SRCS)) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,--wrap=fw_isr_tick -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
-$(BUILD)/$(1)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(STM32_IO_SRCS) $(BENCH_DIR)/bench_main.c $(BENCH_DIR)/bench_can_ram.c $(STM32_TEST_DIR)/stm32_semihost.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
+$(BUILD)/$(1)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(BENCH_DIR)/bench_main.c $(STM32_TEST_DIR)/stm32_semihost.c $(FW_CONTROL_SRCS)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
 $(BUILD)/$(1)/%.bin: $(BUILD)/$(1)/%.elf
@@ -137,8 +137,10 @@ test-stm32-nosoftfloat: $(BUILD)/stm32f205/flywheel.elf $(BUILD)/stm32f205/bench
 
 TEST_SUITES += test-stm32-drivers test-stm32-fil test-stm32-nosoftfloat
 
-bench-stm32: $(BUILD)/stm32f405/bench.elf $(BUILD)/stm32f205/bench.elf $(BUILD)/stm32f405/flywheel.elf
+bench-stm32: $(BUILD)/stm32f405/bench.elf $(BUILD)/stm32f205/bench.elf $(BUILD)/stm32f405/fil.elf \
+    $(BUILD)/stm32f205/fil.elf $(BUILD)/stm32f405/flywheel.elf
 	@$(PY) $(STM32_TEST_DIR)/bench.py --qemu $(QEMU_ARM) --size $(ARM_SIZE) \
 	    --f405 $(BUILD)/stm32f405/bench.elf --f205 $(BUILD)/stm32f205/bench.elf \
+	    --f405-fil $(BUILD)/stm32f405/fil.elf --f205-fil $(BUILD)/stm32f205/fil.elf \
 	    --f405-image $(BUILD)/stm32f405/flywheel.elf
 BENCHES += bench-stm32

@@ -36,19 +36,21 @@ bool stm32_can_bit_timing(uint32_t pclk1_hz, uint32_t bitrate, uint32_t *btr) {
     if (bitrate == 0u) {
         return false;
     }
-    /* Most time quanta first (finest sample-point placement); 1 + TS1 + TS2 = tq. */
-    for (uint32_t tq = 25; tq >= 8u; tq--) {
+    /* Most time quanta first (finest sample-point placement); 1 + TS1 + TS2 = tq. With
+     * tq in 8..19 and the sample point at round(7/8 tq): TS1 = 6..16 and TS2 = 1..3, both
+     * inside the BTR fields (TS1 <= 16, TS2 <= 8). */
+    for (uint32_t tq = 19; tq >= 8u; tq--) {
         uint32_t per_bit = bitrate * tq;
         if (per_bit / tq != bitrate || pclk1_hz % per_bit != 0u) {
             continue;
         }
         uint32_t brp = pclk1_hz / per_bit;
-        uint32_t sample = (tq * 7u + 4u) / 8u; /* quanta up to the sample point, ~87.5 % */
-        uint32_t ts1 = sample - 1u;
-        uint32_t ts2 = tq - sample;
-        if (brp < 1u || brp > 1024u || ts1 < 1u || ts1 > 16u || ts2 < 1u || ts2 > 8u) {
+        if (brp < 1u || brp > 1024u) {
             continue;
         }
+        uint32_t sample = (tq * 7u + 4u) / 8u; /* quanta up to the sample point */
+        uint32_t ts1 = sample - 1u;
+        uint32_t ts2 = tq - sample;
         *btr = (brp - 1u) | ((ts1 - 1u) << 16) | ((ts2 - 1u) << 20); /* SJW = 1 tq */
         return true;
     }

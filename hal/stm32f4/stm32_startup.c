@@ -10,7 +10,8 @@
 
 #include "stm32_port.h"
 
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+/* Linker-script symbols (stm32f4.ld), declared as arrays of unknown size. */
+extern uint32_t _sidata[], _sdata[], _edata[], _sbss[], _ebss[], _estack[];
 int main(void);
 void stm32_reset_handler(void);
 void stm32_fault_handler(void);
@@ -25,12 +26,14 @@ __attribute__((noreturn)) void stm32_fault_handler(void) {
 
 __attribute__((noreturn)) void stm32_reset_handler(void) {
     stm32_chip_early_init();
-    const uint32_t *src = &_sidata;
-    for (uint32_t *dst = &_sdata; dst < &_edata;) {
-        *dst++ = *src++;
+    /* Sizes from the linker's symbols as addresses (they are distinct objects to C). */
+    uintptr_t data_words = ((uintptr_t)_edata - (uintptr_t)_sdata) / sizeof(uint32_t);
+    for (uintptr_t i = 0; i < data_words; i++) {
+        _sdata[i] = _sidata[i];
     }
-    for (uint32_t *dst = &_sbss; dst < &_ebss;) {
-        *dst++ = 0;
+    uintptr_t bss_words = ((uintptr_t)_ebss - (uintptr_t)_sbss) / sizeof(uint32_t);
+    for (uintptr_t i = 0; i < bss_words; i++) {
+        _sbss[i] = 0;
     }
     (void)main();
     stm32_fault_handler();
@@ -46,7 +49,7 @@ typedef void (*stm32_vector)(void);
 #pragma GCC diagnostic ignored "-Woverride-init"
 __attribute__((section(".isr_vector"), used))
 const stm32_vector stm32_vectors[16 + STM32_IRQ_COUNT] = {
-    [0] = (stm32_vector)(uintptr_t)&_estack,
+    [0] = (stm32_vector)(uintptr_t)_estack,
     [1] = stm32_reset_handler,
     [2] = stm32_fault_handler,  /* NMI */
     [3] = stm32_fault_handler,  /* HardFault */

@@ -54,6 +54,7 @@ extern uint32_t fil_status_n;
 extern volatile uint32_t fil_tick_k; /* ticks completed */
 extern uint32_t fil_rx_delivered;    /* frames that passed the filters */
 extern uint32_t fil_rx_filtered;     /* frames the filters dropped */
+extern uint32_t fil_last_accepted;   /* frames delivered in the current tick */
 
 void fil_init(void);
 void fil_before_tick(uint32_t t_ns);

@@ -19,6 +19,7 @@ uint32_t fil_status_n;
 volatile uint32_t fil_tick_k;
 uint32_t fil_rx_delivered;
 uint32_t fil_rx_filtered;
+uint32_t fil_last_accepted;
 
 static hal_can_filter filters[8];
 static unsigned n_filters;
@@ -132,6 +133,7 @@ void fil_before_tick(uint32_t t_ns) {
             fil_rx_filtered++;
         }
     }
+    fil_last_accepted = rxq_n;
     if (rxq_n > 0u) {
         fil_port_raise_rx();
     }

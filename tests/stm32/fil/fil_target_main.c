@@ -16,6 +16,8 @@
 static stm32_tim *const tim5 = (stm32_tim *)0x40000C00u;
 #define RCC_APB1ENR_TIM5 STM32_BIT(3)
 
+static uint32_t tick_worst, tick_worst_1frame;
+
 void __real_fw_isr_tick(void);
 void __wrap_fw_isr_tick(void);
 
@@ -24,7 +26,18 @@ void __wrap_fw_isr_tick(void) {
         return;
     }
     fil_before_tick(tim5->CNT);
+    /* SysTick counts down from its reload: the application's tick, timed in core clocks
+     * (the frames this tick drains were pushed by the RX interrupt inside fil_before_tick). */
+    uint32_t v0 = stm32_hw.systick->VAL;
     __real_fw_isr_tick();
+    uint32_t v1 = stm32_hw.systick->VAL;
+    uint32_t ticks = v0 >= v1 ? v0 - v1 : v0 + stm32_tick_reload() - v1;
+    if (ticks > tick_worst) {
+        tick_worst = ticks;
+    }
+    if (fil_last_accepted == 1u && ticks > tick_worst_1frame) {
+        tick_worst_1frame = ticks;
+    }
     fil_after_tick();
 }
 
@@ -84,6 +97,8 @@ int main(void) {
     stm32_sh_put_kv("rejected", tm.rejected_frames);
     stm32_sh_put_kv("rx_overflows", tm.rx_overflows);
     stm32_sh_put_kv("state", tm.state);
+    stm32_sh_put_kv("tick_worst_ticks", tick_worst);
+    stm32_sh_put_kv("tick_worst_1frame_ticks", tick_worst_1frame);
     fil_report(stm32_sh_puts);
     stm32_sh_puts("END\n");
     stm32_sh_exit(st == HAL_OK && ts == HAL_OK);
