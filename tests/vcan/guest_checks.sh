@@ -39,8 +39,12 @@ step "$repo/host_sim/with-vcan" sh -c 'echo nested-ran' >nested.out 2>nested.err
 echo "written in the guest" >from-guest.txt
 
 echo "OUT 1"
+echo "OUT 2 via /dev/stdout" >/dev/stdout # reopened, as tee and scripts do
 seq 1 200000
 echo "OUT END"
 echo "ERR 1" >&2
+echo "ERR 2 via /dev/stderr" >/dev/stderr
+# Left behind holding stdout/stderr: the VM must still end (it stops what CMD leaves).
+sleep 100000 &
 [ $ok = 1 ] && exit 7
 exit 1

@@ -59,9 +59,11 @@ def test_mode_line_says_vm(guest):
 
 def test_stdout_and_stderr_separate_and_complete(guest):
     r, _ = guest
-    want = "OUT 1\n" + "".join(f"{i}\n" for i in range(1, 200001)) + "OUT END\n"
+    want = ("OUT 1\nOUT 2 via /dev/stdout\n" + "".join(f"{i}\n" for i in range(1, 200001))
+            + "OUT END\n")
     assert r.stdout.decode() == want
-    assert [ln for ln in stderr_lines(r) if not ln.startswith("with-vcan:")] == ["ERR 1"]
+    assert [ln for ln in stderr_lines(r) if not ln.startswith("with-vcan:")] == \
+        ["ERR 1", "ERR 2 via /dev/stderr"]
 
 
 def test_arguments_exact(guest):
