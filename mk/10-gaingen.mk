@@ -28,11 +28,11 @@ $(GAINS_H): $(GAINGEN) $(GAINS_CONF)
 	@mkdir -p $(@D)
 	$(GAINGEN) --config $(GAINS_CONF) --header $@
 
-# gaingen prints nothing on error; the temp file keeps a failed run from leaving a stub.
+# gaingen prints nothing on error; a per-process temp file keeps a failed or concurrent run
+# from leaving a stub (the header is written atomically by gaingen itself).
 $(GAINS_JSON): $(GAINGEN) $(GAINS_CONF)
 	@mkdir -p $(@D)
-	$(GAINGEN) --config $(GAINS_CONF) --json > $@.tmp
-	@mv $@.tmp $@
+	$(GAINGEN) --config $(GAINS_CONF) --json > $@.tmp.$$$$ && mv $@.tmp.$$$$ $@ || { rm -f $@.tmp.$$$$; exit 1; }
 
 .PHONY: gains
 gains: $(GAINS_H) $(GAINS_JSON)

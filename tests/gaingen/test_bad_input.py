@@ -78,6 +78,9 @@ CASES = [
     # Plants so extreme the fixed-point build cannot hold their gains or limits.
     ("huge-free-speed", replace(PHYS, "--gearing", "1e-7") + REST, ["r_max", "too large", "--gearing"]),
     ("tiny-inertia", replace(PHYS, "--moi", "1e-12") + REST, ["--dt 0.02", "not finite", "--moi"]),
+    ("kalman-below-fixed",
+     replace(replace(replace(SYSID + REST, "--model-std", "1e-4"), "--meas-std", "10"), "--dt", "0.001"),
+     ["--dt 0.001", "fixed-point kalman_k", "cannot be represented"]),
     ("ff-beyond-fixed", ["--kv", "0.01", "--ka", "1e6"] + REST, ["--dt 0.02", "fixed-point ff_r", "too large"]),
 ]
 

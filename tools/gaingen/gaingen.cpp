@@ -36,6 +36,7 @@ constexpr double k_r_max_cap_rad_s = 2000.0;
 // Fixed-point formats leave this factor of headroom above r_max and u_max.
 constexpr double k_fixed_headroom = 4.0;
 constexpr int k_max_frac = 30;
+constexpr double k_pi = 3.14159265358979323846;
 
 // ---------------------------------------------------------------- errors
 
@@ -178,10 +179,10 @@ double parse_double(const Raw &r) {
     if (*end != '\0') {
         fail(r.where + ": '" + s + "' is not a number");
     }
-    if (!std::isfinite(v) || errno == ERANGE) {
+    if (!std::isfinite(v) || (errno == ERANGE && std::fabs(v) > 1.0)) {
         fail(r.where + ": '" + s + "' is not a finite number");
     }
-    return v;
+    return v == 0.0 ? 0.0 : v; // no -0 in the echo or the hash
 }
 
 long parse_long(const Raw &r, long lo, long hi) {
@@ -539,7 +540,7 @@ Gains compute(const Inputs &in) {
                       model_flags(in) + " " + model_values(in));
         }
         gg::plant_inversion(rt.ad, rt.bd, &rt.ff_r, &rt.ff_rprev);
-        rt.enc_vel = 2.0 * M_PI / (static_cast<double>(in.counts_per_rev) * dt);
+        rt.enc_vel = 2.0 * k_pi / (static_cast<double>(in.counts_per_rev) * dt);
 
         const gg::Mat *all[] = {&rt.ad,       &rt.bd,       &rt.lqr_k, &rt.lqr_s,
                                 &rt.kalman_k, &rt.kalman_p, &rt.ff_r,  &rt.ff_rprev};
