@@ -175,10 +175,10 @@ static void sim_write_stats(const sim_runner *r, double wall_s) {
              (unsigned long long)cs.kernel_drops, (unsigned long long)cs.error_frames,
              (unsigned long long)sim_hal_state.tx_frames,
              (unsigned)sim_hal_state.counters.tx_dropped, (unsigned long long)r->script_tx,
-             (unsigned long long)r->script_tx_dropped, (unsigned long long)r->script_lost,
-             (unsigned)tm.rejected_frames, (unsigned)tm.rx_overflows, (unsigned)tm.overruns,
-             (unsigned)sim_hal_state.wd_expired, (unsigned)tm.state, (unsigned)tm.faults,
-             r->plant.omega);
+             (unsigned long long)r->script_to_fw, (unsigned long long)r->script_tx_dropped,
+             (unsigned long long)r->script_lost, (unsigned)tm.rejected_frames,
+             (unsigned)tm.rx_overflows, (unsigned)tm.overruns, (unsigned)sim_hal_state.wd_expired,
+             (unsigned)tm.state, (unsigned)tm.faults, r->plant.omega);
     if (cfg->stats_path != NULL) {
         FILE *f = fopen(cfg->stats_path, "w");
         if (f == NULL || fputs(buf, f) < 0 || fclose(f) != 0) {
