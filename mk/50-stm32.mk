@@ -3,7 +3,8 @@
 #
 #   make firmware     build/stm32f405/flywheel.{elf,bin,hex,map} (Cortex-M4F, float) and
 #                     build/stm32f205/flywheel.{elf,bin,hex,map} (Cortex-M3, fixed point)
-#   make flash        program the F405 image over ST-Link with OpenOCD (never run by tests)
+#   make flash        program the F405 image over ST-Link with OpenOCD (never run by tests);
+#                     make flash-f205 the F205 image
 #   make test-stm32-drivers   host cmocka tests of the drivers against fake register blocks
 #   make test-stm32-fil       QEMU netduinoplus2 / netduino2 runs vs the host build of the script
 #   make test-stm32-nosoftfloat  no __aeabi_f*/__aeabi_d* in the F205 tick ISR call graph
@@ -26,6 +27,8 @@ STM32_DEVICE_NUMBER ?= 0
 # -O2 over -Os: measured in docs/stm32.md (fewer instructions per step and per tick for a
 # few hundred bytes of flash, far inside both budgets).
 STM32_OPT ?= -O2
+# Build another variant side by side, e.g. make STM32_OPT=-Os STM32_SUFFIX=-Os bench-stm32
+STM32_SUFFIX ?=
 
 # Reproducible float: no fused multiply-add, so the M4F computes bit for bit what the host
 # build of the same sources computes (the FIL comparison relies on it).
@@ -62,39 +65,44 @@ BENCH_DIR := $(STM32_TEST_DIR)/bench
 
 # $(1) = target (stm32f405 / stm32f205)
 define stm32_target
-$(BUILD)/$(1)/obj/%.o: %.c $(STM32_HDRS) $(FIL_HDRS) mk/50-stm32.mk
+$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o: %.c $(STM32_HDRS) $(FIL_HDRS) mk/50-stm32.mk
 	@mkdir -p $$(@D)
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_CFLAGS) $$(STM32_CPPFLAGS) -I$(STM32_TEST_DIR) -I$(FIL_DIR) -c $$< -o $$@
 
-STM32_APP_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(STM32_IMPL_$(1))))
-STM32_BASE_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(STM32_BASE_SRCS) $(STM32_CHIP_$(1)))
+STM32_APP_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(STM32_IMPL_$(1))))
+STM32_BASE_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(STM32_BASE_SRCS) $(STM32_CHIP_$(1)))
 
-$(BUILD)/$(1)/flywheel.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(STM32_IO_SRCS) $(STM32_DIR)/stm32_main.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
+$(BUILD)/$(1)$(STM32_SUFFIX)/flywheel.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(STM32_IO_SRCS) $(STM32_DIR)/stm32_main.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
-$(BUILD)/$(1)/fil.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(FIL_TARGET_SRCS)) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
+$(BUILD)/$(1)$(STM32_SUFFIX)/fil.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(FIL_TARGET_SRCS)) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,--wrap=fw_isr_tick -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
-$(BUILD)/$(1)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(BENCH_DIR)/bench_main.c $(STM32_TEST_DIR)/stm32_semihost.c $(FW_CONTROL_SRCS)) $(STM32_DIR)/stm32f4.ld
+$(BUILD)/$(1)$(STM32_SUFFIX)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(BENCH_DIR)/bench_main.c $(STM32_TEST_DIR)/stm32_semihost.c $(FW_CONTROL_SRCS)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
-$(BUILD)/$(1)/%.bin: $(BUILD)/$(1)/%.elf
+$(BUILD)/$(1)$(STM32_SUFFIX)/%.bin: $(BUILD)/$(1)$(STM32_SUFFIX)/%.elf
 	$(ARM_OBJCOPY) -O binary $$< $$@
 
-$(BUILD)/$(1)/%.hex: $(BUILD)/$(1)/%.elf
+$(BUILD)/$(1)$(STM32_SUFFIX)/%.hex: $(BUILD)/$(1)$(STM32_SUFFIX)/%.elf
 	$(ARM_OBJCOPY) -O ihex $$< $$@
 endef
 $(foreach t,$(STM32_TARGETS),$(eval $(call stm32_target,$(t))))
 
-STM32_IMAGES := $(foreach t,$(STM32_TARGETS),$(addprefix $(BUILD)/$(t)/flywheel.,elf bin hex))
+STM32_IMAGES := $(foreach t,$(STM32_TARGETS),$(addprefix $(BUILD)/$(t)$(STM32_SUFFIX)/flywheel.,elf bin hex))
 
-.PHONY: firmware flash test-stm32-drivers test-stm32-fil test-stm32-nosoftfloat bench-stm32
+.PHONY: firmware flash flash-f205 test-stm32-drivers test-stm32-fil test-stm32-nosoftfloat bench-stm32
 firmware: $(STM32_IMAGES)
-	@$(ARM_SIZE) $(foreach t,$(STM32_TARGETS),$(BUILD)/$(t)/flywheel.elf)
+	@$(ARM_SIZE) $(foreach t,$(STM32_TARGETS),$(BUILD)/$(t)$(STM32_SUFFIX)/flywheel.elf)
 
 # ST-Link on the SWD header; the F405 float image. Verify, then reset into it.
-flash: $(BUILD)/stm32f405/flywheel.elf
+flash: $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 	$(OPENOCD) -f interface/stlink.cfg -f target/stm32f4x.cfg \
+	    -c "program $< verify reset exit"
+
+# The same for an STM32F205 board (fixed-point image).
+flash-f205: $(BUILD)/stm32f205$(STM32_SUFFIX)/flywheel.elf
+	$(OPENOCD) -f interface/stlink.cfg -f target/stm32f2x.cfg \
 	    -c "program $< verify reset exit"
 
 # ---- host: drivers against fake register blocks, under ASan + UBSan ----
@@ -124,23 +132,23 @@ $(FIL_HOST_BIN)-$(1): $$(patsubst %.c,$(FIL_HOST_OBJ)/$(1)/%.o,$(FIL_HOST_SRCS) 
 endef
 $(foreach i,float fixed,$(eval $(call stm32_fil_host,$(i))))
 
-FIL_ENV = QEMU=$(QEMU_ARM) FIL_F405=$(BUILD)/stm32f405/fil.elf FIL_F205=$(BUILD)/stm32f205/fil.elf \
+FIL_ENV = QEMU=$(QEMU_ARM) FIL_F405=$(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf FIL_F205=$(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf \
     FIL_HOST_FLOAT=$(FIL_HOST_BIN)-float FIL_HOST_FIXED=$(FIL_HOST_BIN)-fixed \
     FW_GAINS_H=$(GAINS_H) FIL_CONTROL_HZ=$(STM32_CONTROL_HZ)
-test-stm32-fil: $(BUILD)/stm32f405/fil.elf $(BUILD)/stm32f205/fil.elf $(FIL_HOST_BIN)-float $(FIL_HOST_BIN)-fixed
+test-stm32-fil: $(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf $(FIL_HOST_BIN)-float $(FIL_HOST_BIN)-fixed
 	$(FIL_ENV) $(PY) -m pytest -q $(STM32_TEST_DIR)/test_fil.py
 
-test-stm32-nosoftfloat: $(BUILD)/stm32f205/flywheel.elf $(BUILD)/stm32f205/bench.elf $(BUILD)/stm32f405/flywheel.elf
+test-stm32-nosoftfloat: $(BUILD)/stm32f205$(STM32_SUFFIX)/flywheel.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 	$(PY) $(STM32_TEST_DIR)/callgraph.py --objdump $(ARM_OBJDUMP) --nm $(ARM_NM) \
-	    --fixed $(BUILD)/stm32f205/flywheel.elf --softfloat-control $(BUILD)/stm32f205/bench.elf \
-	    --float $(BUILD)/stm32f405/flywheel.elf
+	    --fixed $(BUILD)/stm32f205$(STM32_SUFFIX)/flywheel.elf --softfloat-control $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf \
+	    --float $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 
 TEST_SUITES += test-stm32-drivers test-stm32-fil test-stm32-nosoftfloat
 
-bench-stm32: $(BUILD)/stm32f405/bench.elf $(BUILD)/stm32f205/bench.elf $(BUILD)/stm32f405/fil.elf \
-    $(BUILD)/stm32f205/fil.elf $(BUILD)/stm32f405/flywheel.elf
+bench-stm32: $(BUILD)/stm32f405$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf \
+    $(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 	@$(PY) $(STM32_TEST_DIR)/bench.py --qemu $(QEMU_ARM) --size $(ARM_SIZE) \
-	    --f405 $(BUILD)/stm32f405/bench.elf --f205 $(BUILD)/stm32f205/bench.elf \
-	    --f405-fil $(BUILD)/stm32f405/fil.elf --f205-fil $(BUILD)/stm32f205/fil.elf \
-	    --f405-image $(BUILD)/stm32f405/flywheel.elf
+	    --f405 $(BUILD)/stm32f405$(STM32_SUFFIX)/bench.elf --f205 $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf \
+	    --f405-fil $(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf --f205-fil $(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf \
+	    --f405-image $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 BENCHES += bench-stm32
