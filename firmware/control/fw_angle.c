@@ -75,7 +75,7 @@ static int64_t fw_turns_centered(uint64_t turns, int neg) {
 
 /*
  * Float: |angle| < pi is returned as is (exact). NaN and +-inf give NaN. Otherwise the
- * exact remainder is rounded to float (error <= about 1 ulp of pi, 4e-7 rad) and kept
+ * exact remainder is rounded once to float (error <= 1/2 ulp, <= 1.2e-7 rad) and kept
  * inside [-pi, pi): a result that rounds onto +-float(pi) (|float(pi)| > pi) is reported
  * as +-(largest float below pi), the nearest float inside.
  */
@@ -92,10 +92,15 @@ float fw_angle_modulus_f32(float angle) {
     const uint32_t m = (bits & 0x7fffffu) | 0x800000u; /* normal: |angle| >= pi */
     const int e = (int)biased - 150;
     const int64_t t = fw_turns_centered(fw_turns_q64(m, e), (bits >> 31) != 0u);
-    /* 2 pi / 2^64 = pi * 2^-63 */
+    /* radians in Q61 from the 128-bit product |t| * 2 pi 2^61 / 2^64, rounded once at
+     * 2^-61; then one rounding to float (* 2^-61 is exact): error <= 1/2 ulp + 2^-62 */
+    const uint64_t tmag = t < 0 ? (uint64_t)0 - (uint64_t)t : (uint64_t)t; /* <= 2^63 */
+    uint64_t hi, lo;
+    fw_mul_64x64(tmag, FW_TWO_PI_Q61, &hi, &lo);
+    const float mag = (float)(hi + (lo >> 63)) * 0x1p-61f; /* < pi 2^61 + 1: no overflow */
     /* The exact remainder is in [-pi, pi); rounding may push it onto +-float(pi), which
      * is outside. The nearest float inside is then +-FW_ANGLE_F32_BELOW_PI itself. */
-    const float out = (float)t * 0x1.921fb6p-62f;
+    const float out = t < 0 ? -mag : mag;
     if (out > FW_ANGLE_F32_BELOW_PI) {
         return FW_ANGLE_F32_BELOW_PI;
     }

@@ -11,8 +11,7 @@ typedef struct bench_inputs {
 } bench_inputs;
 
 /* A spin-up/spin-down square wave with +-1 % pseudo-random measurement noise. */
-static inline void bench_inputs_init(bench_inputs *b, double speed)
-{
+static inline void bench_inputs_init(bench_inputs *b, double speed) {
     unsigned z = 12345u;
     double x = 0.0;
     for (unsigned i = 0; i < BENCH_N; i++) {

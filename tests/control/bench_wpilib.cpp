@@ -36,14 +36,14 @@ int main(int argc, char **argv) {
     frc::Matrixd<1, 1> C{1.0};
     frc::Matrixd<1, 1> D{0.0};
     frc::LinearSystem<1, 1, 1> plant{A, B, C, D};
-    frc::KalmanFilter<1, 1, 1> kf{plant, {in.at("model_std").get<double>()},
-                                  {in.at("meas_std").get<double>()}, units::second_t{dt}};
-    frc::LinearQuadraticRegulator<1, 1> lqr{plant, {in.at("qelms").get<double>()},
-                                            {in.at("relms").get<double>()},
-                                            units::second_t{dt}};
-    frc::LinearSystemLoop<1, 1, 1> loop{plant, lqr, kf,
-                                        units::volt_t{in.at("max_voltage").get<double>()},
-                                        units::second_t{dt}};
+    frc::KalmanFilter<1, 1, 1> kf{plant,
+                                  {in.at("model_std").get<double>()},
+                                  {in.at("meas_std").get<double>()},
+                                  units::second_t{dt}};
+    frc::LinearQuadraticRegulator<1, 1> lqr{
+        plant, {in.at("qelms").get<double>()}, {in.at("relms").get<double>()}, units::second_t{dt}};
+    frc::LinearSystemLoop<1, 1, 1> loop{
+        plant, lqr, kf, units::volt_t{in.at("max_voltage").get<double>()}, units::second_t{dt}};
     bench_inputs bi;
     bench_inputs_init(&bi, 400.0);
     double sink = 0.0;
