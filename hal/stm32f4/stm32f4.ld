@@ -34,6 +34,7 @@ SECTIONS
   .stack (NOLOAD) :
   {
     . = ALIGN(8);
+    _sstack = .;
     . = . + STACK_SIZE;
     . = ALIGN(8);
     _estack = .;

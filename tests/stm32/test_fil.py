@@ -163,3 +163,11 @@ def test_matches_host_build(impl):
     assert rx == hrx
     for key in ("ticks", "control_steps", "overruns", "rejected", "rx_overflows", "state"):
         assert kv[key] == hkv[key], key
+
+
+def test_stack_high_water_mark(impl):
+    (kv, _, _, _), _ = run(impl)
+    # Tick ISR with the CAN RX ISR nested in it (plus the FIL's own plant code): the
+    # linker script's 2 KiB must leave at least a quarter unused.
+    assert kv["stack_size"] == 2048
+    assert 0 < kv["stack_used"] <= 0.75 * kv["stack_size"], kv["stack_used"]

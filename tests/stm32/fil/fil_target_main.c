@@ -18,6 +18,29 @@ static stm32_tim *const tim5 = (stm32_tim *)0x40000C00u;
 
 static uint32_t tick_worst, tick_worst_1frame;
 
+/* Stack high-water mark: paint the unused stack below the current frame, count what is
+ * still painted at the end (stm32f4.ld puts the stack at the bottom of SRAM). */
+extern uint32_t _sstack[], _estack[];
+#define FIL_STACK_PAINT 0x5AC3A55Cu
+
+static void paint_stack(void) {
+    uint32_t here;
+    __asm__ volatile("mov %0, sp" : "=r"(here));
+    uintptr_t words = ((uintptr_t)here - 64u - (uintptr_t)_sstack) / sizeof(uint32_t);
+    for (uintptr_t i = 0; i < words; i++) {
+        _sstack[i] = FIL_STACK_PAINT;
+    }
+}
+
+static uint32_t stack_used(void) {
+    uintptr_t total = ((uintptr_t)_estack - (uintptr_t)_sstack) / sizeof(uint32_t);
+    uintptr_t i = 0;
+    while (i < total && _sstack[i] == FIL_STACK_PAINT) {
+        i++;
+    }
+    return (uint32_t)((total - i) * sizeof(uint32_t));
+}
+
 void __real_fw_isr_tick(void);
 void __wrap_fw_isr_tick(void);
 
@@ -60,6 +83,7 @@ void stm32_isr_can1_tx(void) {}
 void stm32_isr_can1_sce(void) {}
 
 int main(void) {
+    paint_stack();
     stm32_clock_init(); /* QEMU models no RCC: this must time out and fall back to HSI */
     uint32_t clock_faults = stm32_clock.faults;
     /* QEMU runs the core at the machine's fixed rate whatever RCC says; measure it and let
@@ -97,6 +121,8 @@ int main(void) {
     stm32_sh_put_kv("rejected", tm.rejected_frames);
     stm32_sh_put_kv("rx_overflows", tm.rx_overflows);
     stm32_sh_put_kv("state", tm.state);
+    stm32_sh_put_kv("stack_used", stack_used());
+    stm32_sh_put_kv("stack_size", (uint32_t)((uintptr_t)_estack - (uintptr_t)_sstack));
     stm32_sh_put_kv("tick_worst_ticks", tick_worst);
     stm32_sh_put_kv("tick_worst_1frame_ticks", tick_worst_1frame);
     fil_report(stm32_sh_puts);
