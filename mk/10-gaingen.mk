@@ -61,7 +61,7 @@ $(GG_TEST)/san/gaingen: $(GG_TEST)/san/gaingen.o $(GG_TEST)/san/gg_math.o
 $(GG_TEST)/san/gg_math_driver: tests/gaingen/gg_math_driver.cpp tools/gaingen/gg_math.hpp $(GG_TEST)/san/gg_math.o
 	$(CXX) $(GG_SAN_CXXFLAGS) -Itools/gaingen -o $@ $< $(GG_TEST)/san/gg_math.o
 
-GG_PYTEST = PYTHONDONTWRITEBYTECODE=1 WARN="$(WARN)" CC="$(CC)" $(PY) -m pytest -q -p no:cacheprovider tests/gaingen
+GG_PYTEST = PYTHONDONTWRITEBYTECODE=1 WARN="$(WARN)" CC="$(CC)" CXX="$(CXX)" $(PY) -m pytest -q -p no:cacheprovider tests/gaingen
 
 .PHONY: test-gaingen
 TEST_SUITES += test-gaingen

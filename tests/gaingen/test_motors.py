@@ -5,6 +5,7 @@ file the host simulator #includes is what is checked. Then gaingen's physical mo
 motor and motor count is checked against LinearSystemId.flywheelSystem.
 """
 import math
+import os
 import re
 import subprocess
 
@@ -70,7 +71,8 @@ int main(void) {
 }
 '''
     rows = table()
-    for lang, compiler, std in (("c", "gcc", "-std=c11"), ("c++", "g++", "-std=c++17")):
+    cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
+    for lang, compiler, std in (("c", cc, "-std=c11"), ("c++", cxx, "-std=c++17")):
         exe = tmp_path / f"motors_{compiler}"
         cmd = [compiler, std, "-Wall", "-Wextra", "-Werror", "-Wshadow", "-Wdouble-promotion",
                "-x", lang, "-", "-I", str(MOTORS_DEF.parent), "-o", str(exe)]
