@@ -81,6 +81,11 @@ $(BUILD)/$(1)$(STM32_SUFFIX)/fil.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$
 $(BUILD)/$(1)$(STM32_SUFFIX)/bench.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(BENCH_DIR)/bench_main.c $(STM32_TEST_DIR)/stm32_semihost.c $(FW_CONTROL_SRCS)) $(STM32_DIR)/stm32f4.ld
 	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
 
+# Core port objects without the address table and the polling loop (the tick bench has its own).
+STM32_CORE_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(filter-out %/stm32_periph.c %/stm32_wait.c,$(STM32_BASE_SRCS)) $(STM32_CHIP_$(1)))
+$(BUILD)/$(1)$(STM32_SUFFIX)/bench-tick.elf: $$(STM32_CORE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(STM32_IO_SRCS) $(BENCH_DIR)/bench_tick_main.c $(BENCH_DIR)/bench_tick_periph.c $(STM32_TEST_DIR)/stm32_semihost.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
+	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_LDFLAGS) -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -o $$@
+
 $(BUILD)/$(1)$(STM32_SUFFIX)/%.bin: $(BUILD)/$(1)$(STM32_SUFFIX)/%.elf
 	$(ARM_OBJCOPY) -O binary $$< $$@
 
@@ -145,10 +150,12 @@ test-stm32-nosoftfloat: $(BUILD)/stm32f205$(STM32_SUFFIX)/flywheel.elf $(BUILD)/
 
 TEST_SUITES += test-stm32-drivers test-stm32-fil test-stm32-nosoftfloat
 
-bench-stm32: $(BUILD)/stm32f405$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf \
-    $(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
+bench-stm32: $(BUILD)/stm32f405$(STM32_SUFFIX)/bench.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf \
+    $(BUILD)/stm32f405$(STM32_SUFFIX)/bench-tick.elf $(BUILD)/stm32f205$(STM32_SUFFIX)/bench-tick.elf \
+    $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 	@$(PY) $(STM32_TEST_DIR)/bench.py --qemu $(QEMU_ARM) --size $(ARM_SIZE) \
 	    --f405 $(BUILD)/stm32f405$(STM32_SUFFIX)/bench.elf --f205 $(BUILD)/stm32f205$(STM32_SUFFIX)/bench.elf \
-	    --f405-fil $(BUILD)/stm32f405$(STM32_SUFFIX)/fil.elf --f205-fil $(BUILD)/stm32f205$(STM32_SUFFIX)/fil.elf \
+	    --f405-tick $(BUILD)/stm32f405$(STM32_SUFFIX)/bench-tick.elf \
+	    --f205-tick $(BUILD)/stm32f205$(STM32_SUFFIX)/bench-tick.elf \
 	    --f405-image $(BUILD)/stm32f405$(STM32_SUFFIX)/flywheel.elf
 BENCHES += bench-stm32

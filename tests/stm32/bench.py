@@ -36,8 +36,8 @@ def main():
     ap.add_argument("--size", required=True)
     ap.add_argument("--f405", required=True)
     ap.add_argument("--f205", required=True)
-    ap.add_argument("--f405-fil", required=True)
-    ap.add_argument("--f205-fil", required=True)
+    ap.add_argument("--f405-tick", required=True)
+    ap.add_argument("--f205-tick", required=True)
     ap.add_argument("--f405-image", required=True)
     a = ap.parse_args()
 
@@ -48,15 +48,19 @@ def main():
     print(f"bench: m3_softfloat_step_instructions {per_step(m3, 'f32'):.1f} instructions")
     print(f"bench: m4f_fixed_step_instructions {per_step(m4, 'q'):.1f} instructions")
 
-    f4 = qemu(a.qemu, "netduinoplus2", a.f405_fil)
-    f2 = qemu(a.qemu, "netduino2", a.f205_fil)
-    # Worst application tick over the FIL run among ticks that drain exactly one frame.
+    # The real tick ISR and drivers, controller enabled, one received frame per tick.
+    t4 = qemu(a.qemu, "netduinoplus2", a.f405_tick)
+    t2 = qemu(a.qemu, "netduino2", a.f205_tick)
+    for kv, elf in ((t4, a.f405_tick), (t2, a.f205_tick)):
+        if kv["state"] != 1 or kv["rejected"] != 0:
+            sys.exit(f"bench-stm32: {elf}: controller not enabled (state {kv['state']}, "
+                     f"rejected {kv['rejected']}): the tick figure would not be the control path")
     print(f"bench: tick_isr_worst_instructions "
-          f"{f4['tick_worst_1frame_ticks'] * 1e9 / f4['systick_hz']:.0f} instructions")
-    print(f"bench: tick_isr_worst_any_instructions "
-          f"{f4['tick_worst_ticks'] * 1e9 / f4['systick_hz']:.0f} instructions")
+          f"{t4['tick_real_worst_ticks'] * 1e9 / t4['systick_hz']:.0f} instructions")
+    print(f"bench: tick_isr_mean_instructions "
+          f"{t4['tick_real_mean_ticks'] * 1e9 / t4['systick_hz']:.0f} instructions")
     print(f"bench: m3_fixed_tick_isr_worst_instructions "
-          f"{f2['tick_worst_1frame_ticks'] * 1e9 / f2['systick_hz']:.0f} instructions")
+          f"{t2['tick_real_worst_ticks'] * 1e9 / t2['systick_hz']:.0f} instructions")
 
     out = subprocess.run([a.size, "-A", a.f405_image], capture_output=True, text=True,
                          check=True).stdout

@@ -1,0 +1,41 @@
+/*
+ * bench_tick_periph.c - the peripheral table of the tick bench: the core (SysTick, SCB,
+ * NVIC), RCC, flash and IWDG are QEMU's; bxCAN, TIM1, TIM2 and ADC1 are RAM blocks the
+ * bench loop drives. Plus the one piece of hardware behaviour the CAN init waits for.
+ */
+#include "stm32_port.h"
+
+stm32_can bench_can;
+stm32_tim bench_tim1, bench_tim2;
+stm32_adc bench_adc;
+static stm32_adc_common bench_adc_common;
+static stm32_gpio bench_gpio[3];
+
+const stm32_periph stm32_hw = {
+    .rcc = (stm32_rcc *)0x40023800u,
+    .flash = (stm32_flash *)0x40023C00u,
+    .gpioa = &bench_gpio[0],
+    .gpiob = &bench_gpio[1],
+    .gpioc = &bench_gpio[2],
+    .tim1 = &bench_tim1,
+    .tim2 = &bench_tim2,
+    .adc1 = &bench_adc,
+    .adc_common = &bench_adc_common,
+    .iwdg = (stm32_iwdg *)0x40003000u,
+    .can1 = &bench_can,
+    .systick = (stm32_systick *)0xE000E010u,
+    .scb = (stm32_scb *)0xE000ED00u,
+    .nvic = (stm32_nvic *)0xE000E100u,
+};
+
+bool stm32_wait_bits(const volatile uint32_t *reg, uint32_t mask, uint32_t want,
+                     uint32_t max_polls) {
+    for (uint32_t i = 0; i < max_polls; i++) {
+        /* bxCAN acknowledges an init request (INAK follows INRQ, 32.4.1) */
+        bench_can.MSR = (bench_can.MCR & CAN_MCR_INRQ) ? CAN_MSR_INAK : 0u;
+        if ((*reg & mask) == want) {
+            return true;
+        }
+    }
+    return (*reg & mask) == want;
+}
