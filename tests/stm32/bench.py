@@ -62,6 +62,12 @@ def main():
     print(f"bench: m3_fixed_tick_isr_worst_instructions "
           f"{t2['tick_real_worst_ticks'] * 1e9 / t2['systick_hz']:.0f} instructions")
 
+    # The port's own share of a tick: single driver calls (F405, real drivers).
+    for name in ("hal_can_send", "hal_encoder_read", "hal_battery_mv", "hal_motor_set_duty",
+                 "hal_clock_us"):
+        print(f"bench: f405_{name}_instructions "
+              f"{t4[name + '_ticks'] * 1e9 / t4['systick_hz']:.0f} instructions")
+
     out = subprocess.run([a.size, "-A", a.f405_image], capture_output=True, text=True,
                          check=True).stdout
     sec = {}

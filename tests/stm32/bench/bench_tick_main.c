@@ -9,6 +9,11 @@
  */
 #include "fw_app.h"
 #include "gen/fw_gains.h"
+#include "hal_battery.h"
+#include "hal_can.h"
+#include "hal_clock.h"
+#include "hal_encoder.h"
+#include "hal_motor.h"
 #include "hal_tick.h"
 #include "stm32_port.h"
 #include "stm32_qemu.h"
@@ -72,6 +77,30 @@ int main(void) {
             count++;
         }
     }
+    /* The port's share: single HAL calls, stopwatch overhead (an empty pair) subtracted. */
+    uint32_t e0 = sys->VAL, e1 = sys->VAL, empty = (e0 - e1) & 0xFFFFFFu;
+    hal_encoder_sample es;
+    hal_can_frame f = {.id = 0x02080800u, .dlc = 8};
+    volatile uint32_t sink = 0;
+    bench_can.TSR = 7u << CAN_TSR_TME_SHIFT;
+    uint32_t c0 = sys->VAL;
+    (void)hal_can_send(&f);
+    uint32_t c1 = sys->VAL;
+    (void)hal_encoder_read(&es);
+    uint32_t c2 = sys->VAL;
+    sink = hal_battery_mv();
+    uint32_t c3 = sys->VAL;
+    (void)hal_motor_set_duty(12345);
+    uint32_t c4 = sys->VAL;
+    sink += hal_clock_us();
+    uint32_t c5 = sys->VAL;
+    (void)sink;
+    stm32_sh_put_kv("hal_can_send_ticks", ((c0 - c1) & 0xFFFFFFu) - empty);
+    stm32_sh_put_kv("hal_encoder_read_ticks", ((c1 - c2) & 0xFFFFFFu) - empty);
+    stm32_sh_put_kv("hal_battery_mv_ticks", ((c2 - c3) & 0xFFFFFFu) - empty);
+    stm32_sh_put_kv("hal_motor_set_duty_ticks", ((c3 - c4) & 0xFFFFFFu) - empty);
+    stm32_sh_put_kv("hal_clock_us_ticks", ((c4 - c5) & 0xFFFFFFu) - empty);
+
     fw_telemetry tm;
     fw_app_get_telemetry(&tm);
     stm32_sh_put_kv("systick_hz", hz);
