@@ -66,6 +66,7 @@ typedef struct fw_app_state {
     uint32_t battery_mv;
     uint32_t rejected;
     uint32_t overruns;
+    uint32_t tx_failures; /* hal_can_send() refusals (queue full, bus-off) */
     uint32_t status0_due; /* ticks until the next status 0 */
     uint32_t status1_due;
     bool identity_requested;
@@ -266,6 +267,12 @@ static void fw_control_step(void) {
 
 /* ---- status frames ---- */
 
+static void fw_send(const hal_can_frame *f) {
+    if (hal_can_send(f) != HAL_OK) {
+        fw_app.tx_failures++; /* dropped; the next period sends fresh values */
+    }
+}
+
 static void fw_send_status0(void) {
     fw_ctl_status cs;
     fw_status0 s;
@@ -276,7 +283,7 @@ static void fw_send_status0(void) {
     s.state = (uint8_t)fw_app.state;
     s.faults = (uint8_t)(fw_app.latched | fw_inhibits());
     fw_encode_status0(&s, fw_app.device, &f);
-    (void)hal_can_send(&f); /* a full TX queue drops and counts in the HAL */
+    fw_send(&f);
 }
 
 static void fw_send_status1(void) {
@@ -291,7 +298,7 @@ static void fw_send_status1(void) {
     s.rx_overflows = fw_counter_u8(fw_rx_ring_overflows(&fw_app_ring));
     s.overruns = fw_counter_u8(fw_app.overruns);
     fw_encode_status1(&s, fw_app.device, &f);
-    (void)hal_can_send(&f);
+    fw_send(&f);
 }
 
 static void fw_send_identity(void) {
@@ -303,7 +310,21 @@ static void fw_send_identity(void) {
     s.control_hz = (uint16_t)(FW_CONTROL_HZ);
     s.gains_hash = (uint32_t)(FW_GAINS_HASH);
     fw_encode_identity(&s, fw_app.device, &f);
-    (void)hal_can_send(&f);
+    fw_send(&f);
+}
+
+static void fw_send_status2(void) {
+    hal_can_counters c;
+    fw_status2 s;
+    hal_can_frame f;
+    hal_can_get_counters(&c);
+    s.tx_error = fw_sat_u8(c.tx_error);
+    s.rx_error = fw_sat_u8(c.rx_error);
+    s.bus_off = (uint16_t)(c.bus_off & 0xFFFFu);
+    s.tx_dropped = (uint16_t)(c.tx_dropped & 0xFFFFu);
+    s.tx_failures = (uint16_t)(fw_app.tx_failures & 0xFFFFu);
+    fw_encode_status2(&s, fw_app.device, &f);
+    fw_send(&f);
 }
 
 static void fw_status_frames(void) {
@@ -314,6 +335,7 @@ static void fw_status_frames(void) {
     if (--fw_app.status1_due == 0u) {
         fw_app.status1_due = fw_app.status1_period;
         fw_send_status1();
+        fw_send_status2(); /* same period as status 1 */
     }
     if (fw_app.identity_requested) {
         fw_app.identity_requested = false;
@@ -464,6 +486,7 @@ void fw_app_get_telemetry(fw_telemetry *out) {
     out->rejected_frames = fw_app.rejected;
     out->rx_overflows = fw_rx_ring_overflows(&fw_app_ring);
     out->overruns = fw_app.overruns;
+    out->tx_failures = fw_app.tx_failures;
     const uint32_t mv = fw_app.battery_mv;
     fw_ctl_get_telemetry(out);
     hal_critical_exit(irq);

@@ -47,10 +47,11 @@ typedef struct fw_telemetry {
     float u;                /* commanded voltage, V (0 unless ENABLED) */
     float battery_v;        /* last battery reading, V */
     uint8_t state;          /* fw_state */
-    uint8_t faults;         /* FW_FAULT_* bits (fw_protocol.h) */
+    uint8_t faults;         /* FW_FAULT_* and FW_INHIBIT_* bits (fw_protocol.h) */
     uint32_t rejected_frames;
     uint32_t rx_overflows;
     uint32_t overruns;
+    uint32_t tx_failures; /* added: status/identity frames hal_can_send() refused */
 } fw_telemetry;
 
 /* Validate cfg, open CAN with this device's filters, start the watchdog, motor

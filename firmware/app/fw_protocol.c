@@ -55,6 +55,15 @@ void fw_encode_status1(const fw_status1 *s, uint8_t device, hal_can_frame *out) 
     out->data[7] = s->overruns;
 }
 
+void fw_encode_status2(const fw_status2 *s, uint8_t device, hal_can_frame *out) {
+    fw_frame_begin(out, FW_API_STATUS2, device);
+    out->data[0] = s->tx_error;
+    out->data[1] = s->rx_error;
+    fw_put_u16le(&out->data[2], s->bus_off);
+    fw_put_u16le(&out->data[4], s->tx_dropped);
+    fw_put_u16le(&out->data[6], s->tx_failures);
+}
+
 void fw_encode_identity(const fw_identity *s, uint8_t device, hal_can_frame *out) {
     fw_frame_begin(out, FW_API_IDENTITY, device);
     out->data[0] = s->version_major;
@@ -78,6 +87,10 @@ uint8_t fw_battery_dv(uint32_t mv) {
         return 255u;
     }
     return (uint8_t)((mv + 50u) / 100u);
+}
+
+uint8_t fw_sat_u8(uint32_t v) {
+    return v > 255u ? 255u : (uint8_t)v;
 }
 
 uint8_t fw_counter_u8(uint32_t v) {

@@ -39,6 +39,7 @@
 #define FW_API_STATUS0       0u /* DLC 8 */
 #define FW_API_STATUS1       1u /* DLC 8 */
 #define FW_API_IDENTITY      2u /* DLC 8 */
+#define FW_API_STATUS2       3u /* DLC 8 */
 
 #define FW_SETPOINT_DLC     4u
 #define FW_COMMAND_DLC      1u
@@ -99,6 +100,14 @@ typedef struct fw_status1 {
     uint8_t overruns;
 } fw_status1;
 
+typedef struct fw_status2 {
+    uint8_t tx_error;     /* controller's transmit error counter, saturating at 255 */
+    uint8_t rx_error;     /* receive error counter, saturating at 255 */
+    uint16_t bus_off;     /* bus-off events, modulo 65536 */
+    uint16_t tx_dropped;  /* frames the HAL's TX queue refused, modulo 65536 */
+    uint16_t tx_failures; /* hal_can_send() calls by the app that failed, modulo 65536 */
+} fw_status2;
+
 typedef struct fw_identity {
     uint8_t version_major;
     uint8_t version_minor; /* 0..127 */
@@ -124,11 +133,13 @@ uint32_t fw_get_u32le(const uint8_t *p);
 
 void fw_encode_status0(const fw_status0 *s, uint8_t device, hal_can_frame *out);
 void fw_encode_status1(const fw_status1 *s, uint8_t device, hal_can_frame *out);
+void fw_encode_status2(const fw_status2 *s, uint8_t device, hal_can_frame *out);
 void fw_encode_identity(const fw_identity *s, uint8_t device, hal_can_frame *out);
 
 /* Scaled, rounded, saturated conversions used by the encoders (integer-only). */
 int16_t fw_sat_i16(int32_t v);
 uint8_t fw_battery_dv(uint32_t mv); /* round(mv / 100), saturating at 255 */
 uint8_t fw_counter_u8(uint32_t v);  /* v modulo 256 */
+uint8_t fw_sat_u8(uint32_t v);      /* v, saturating at 255 */
 
 #endif /* FW_PROTOCOL_H */

@@ -155,5 +155,5 @@ hal_status hal_can_send(const hal_can_frame *frame) {
 }
 
 void hal_can_get_counters(hal_can_counters *out) {
-    memset(out, 0, sizeof *out);
+    *out = hal_mock.can_counters;
 }

@@ -31,6 +31,7 @@
 #define ID_STATUS0      0x02080800u
 #define ID_STATUS1      0x02080840u
 #define ID_IDENTITY     0x02080880u
+#define ID_STATUS2      0x020808C0u
 #define ID_HEARTBEAT    0x01011840u
 #define HB_ENABLED      0x02u
 #define HB_SYSWD        0x10u
@@ -931,6 +932,34 @@ static void test_status_negative_and_saturated(void **state) {
     assert_int_equal(s1->data[4], 255);
 }
 
+static void test_status2_can_counters(void **state) {
+    (void)state;
+    hal_mock.can_counters.tx_error = 300; /* saturates at 255 */
+    hal_mock.can_counters.rx_error = 17;
+    hal_mock.can_counters.bus_off = 70000; /* modulo 65536 */
+    hal_mock.can_counters.tx_dropped = 5;
+    tick(99);
+    assert_int_equal(count_tx(ID_STATUS2), 0);
+    tick(1);
+    assert_int_equal(count_tx(ID_STATUS2), 1);
+    const hal_can_frame *f = last_tx(ID_STATUS2);
+    assert_int_equal(f->dlc, 8);
+    assert_int_equal(f->data[0], 255);
+    assert_int_equal(f->data[1], 17);
+    assert_int_equal(f->data[2] | f->data[3] << 8, 70000 - 65536);
+    assert_int_equal(f->data[4] | f->data[5] << 8, 5);
+    assert_int_equal(f->data[6] | f->data[7] << 8, 0);
+    /* the TX queue refuses 50 ms of frames: status 0 at 110..150 is lost and counted */
+    hal_mock.can_send_result = HAL_EBUSY;
+    tick(50);
+    assert_int_equal(tel().tx_failures, 5);
+    hal_mock.can_send_result = HAL_OK;
+    tick(50);
+    f = last_tx(ID_STATUS2);
+    assert_int_equal(f->data[6] | f->data[7] << 8, 5);
+    assert_int_equal(count_tx(ID_STATUS2), 2);
+}
+
 static void test_identity_on_request(void **state) {
     (void)state;
     app_start(7, 0, 0, 0);
@@ -1000,6 +1029,7 @@ int main(void) {
         cmocka_unit_test_setup(test_status_periods_configured, setup),
         cmocka_unit_test_setup(test_status_contents, setup),
         cmocka_unit_test_setup(test_status_negative_and_saturated, setup),
+        cmocka_unit_test_setup(test_status2_can_counters, setup),
         cmocka_unit_test_setup(test_identity_on_request, setup),
         cmocka_unit_test_setup(test_telemetry_battery_and_u_zero_when_disabled, setup),
     };

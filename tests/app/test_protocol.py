@@ -166,6 +166,7 @@ def test_dbc_ids_follow_frc_addressing(db):
         "Setpoint": frc_id(2, 8, 1, 0, 0), "Command": frc_id(2, 8, 1, 1, 0),
         "IdentityRequest": frc_id(2, 8, 1, 2, 0), "Status0": frc_id(2, 8, 2, 0, 0),
         "Status1": frc_id(2, 8, 2, 1, 0), "Identity": frc_id(2, 8, 2, 2, 0),
+        "Status2": frc_id(2, 8, 2, 3, 0),
         "RoboRioHeartbeat": 0x01011840, "BroadcastDisable": 0,
     }
     assert {m.name: m.frame_id for m in db.messages} == want
@@ -173,7 +174,7 @@ def test_dbc_ids_follow_frc_addressing(db):
     assert want["Setpoint"] == 0x02080400 and want["Status0"] == 0x02080800
     lengths = {m.name: m.length for m in db.messages}
     assert lengths == {"Setpoint": 4, "Command": 1, "IdentityRequest": 0, "Status0": 8,
-                       "Status1": 8, "Identity": 8, "RoboRioHeartbeat": 8,
+                       "Status1": 8, "Identity": 8, "Status2": 8, "RoboRioHeartbeat": 8,
                        "BroadcastDisable": 0}
 
 
@@ -218,6 +219,10 @@ def test_status_periods_and_decode(fw, db):
         assert s["State"] == 0 and s["AppliedVoltage"] == 0
         assert s["InhibitHeartbeat"] == 1 and s["InhibitSetpoint"] == 1
     assert s1[-1][1]["BatteryVoltage"] == pytest.approx(12.0)
+    s2 = fw.decoded(db, "Status2")
+    assert [t for t, _ in s2] == list(range(100, 1001, 100))
+    assert all(s == {"CanTxErrors": 0, "CanRxErrors": 0, "CanBusOff": 0, "CanTxDropped": 0,
+                     "TxFailures": 0} for _, s in s2)
 
 
 def test_configured_periods_other_device(db):
@@ -409,7 +414,7 @@ def test_doc_frame_table_matches_dbc(db):
             rows[cells[0]] = cells
     names = {"velocity setpoint": "Setpoint", "command": "Command",
              "identity request": "IdentityRequest", "status 0": "Status0",
-             "status 1": "Status1", "identity": "Identity"}
+             "status 1": "Status1", "identity": "Identity", "status 2": "Status2"}
     assert set(rows) == set(names)
     for doc_name, dbc_name in names.items():
         _, cls, idx, api_id, fid, _, dlc, _ = rows[doc_name]

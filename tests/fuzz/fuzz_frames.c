@@ -84,8 +84,8 @@ static void check(void) {
     }
     for (unsigned i = 0; i < hal_mock.n_tx; i++) {
         const hal_can_frame *f = &hal_mock.tx[i].frame;
-        if (f->dlc != 8u ||
-            (f->id != ID_OWN(2, 0) && f->id != ID_OWN(2, 1) && f->id != ID_OWN(2, 2))) {
+        if (f->dlc != 8u || (f->id != ID_OWN(2, 0) && f->id != ID_OWN(2, 1) &&
+                             f->id != ID_OWN(2, 2) && f->id != ID_OWN(2, 3))) {
             violation("sent a frame that is not ours");
         }
     }
