@@ -15,6 +15,9 @@ printf '%s\0' "$@" >args.bin
     echo "lang=${LANG-unset}"
     echo "test_env=${WITH_VCAN_TEST_ENV-unset}"
     echo "pydontwrite=${PYTHONDONTWRITEBYTECODE-unset}"
+    echo "ssh_auth_sock=${SSH_AUTH_SOCK-unset}"
+    echo "makeflags=${MAKEFLAGS-unset}"
+    echo "umask=$(umask)"
 } >env.txt
 step ip -details link show vcan0 >ip-details.txt
 step ip link show lo >ip-lo.txt

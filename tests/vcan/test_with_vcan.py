@@ -20,7 +20,8 @@ ARPHRD_CAN = 280  # linux/if_arp.h
 
 def run(cmd, env_extra=None, cwd=REPO, timeout=900):
     env = dict(os.environ, **(env_extra or {}))
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, timeout=timeout)
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, timeout=timeout,
+                          preexec_fn=lambda: os.umask(0o027))
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,8 @@ def guest(tmp_path_factory):
     work = Path(subprocess.check_output(["mktemp", "-d", str(base / "run.XXXXXX")], text=True).strip())
     r = run([str(WITH_VCAN), "bash", str(REPO / "tests/vcan/guest_checks.sh"), *ARGS],
             env_extra={"WITH_VCAN": "vm", "WITH_VCAN_TEST_ENV": TEST_ENV,
-                       "PYTHONDONTWRITEBYTECODE": "1"}, cwd=work)
+                       "PYTHONDONTWRITEBYTECODE": "1", "SSH_AUTH_SOCK": "/tmp/ssh-host-only",
+                       "MAKEFLAGS": "-j2 --jobserver-auth=fifo:/tmp/GMfifo42 -k"}, cwd=work)
     return r, work
 
 
@@ -80,6 +82,10 @@ def test_cwd_environment(guest):
     assert env["test_env"] == TEST_ENV
     assert env["pydontwrite"] == "1"
     assert env["lang"] == os.environ.get("LANG", "C.UTF-8")
+    assert env["umask"] == "0027"  # set by run(); the guest default is 0022
+    # Host-only: the agent socket is not passed, the jobserver fifo is dropped from MAKEFLAGS.
+    assert env["ssh_auth_sock"] == "unset"
+    assert env["makeflags"] == "-j2 -k"
 
 
 def test_file_written_in_cwd_visible_on_host(guest):
