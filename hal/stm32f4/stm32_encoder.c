@@ -29,8 +29,14 @@ void stm32_encoder_init(void) {
 }
 
 hal_status hal_encoder_read(hal_encoder_sample *out) {
-    /* No fault is detectable on a plain A/B encoder; the application's velocity plausibility
-     * check (beyond twice free speed) catches a miswired or noisy one. */
+    /* A clock fault (HSE/PLL failed, running on HSI) is reported here: velocity is counts
+     * per tick period, and on HSI (+-1 % at 25 C, several % over temperature) that period
+     * is no longer trusted, so the application must not close the loop on it. Otherwise no
+     * fault is detectable on a plain A/B encoder; the application's plausibility check
+     * (beyond twice free speed) catches a miswired or noisy one. */
+    if (stm32_clock.faults != 0u) {
+        return HAL_EIO;
+    }
     out->count = (int32_t)stm32_hw.tim2->CNT;
     out->timestamp_us = hal_clock_us();
     return HAL_OK;

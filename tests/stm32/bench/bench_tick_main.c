@@ -35,7 +35,11 @@ static void put_frame(uint32_t id, uint8_t dlc, uint32_t lo, uint32_t hi) {
 int main(void) {
     stm32_clock_init();
     uint32_t hz = stm32_qemu_systick_hz();
-    stm32_clock.sysclk_hz = hz; /* QEMU's fixed core clock (see fil_target_main.c) */
+    /* QEMU models no RCC, so the clock init fell back to HSI and flagged it; QEMU runs the
+     * core at its fixed rate regardless. Measure the normal (crystal) path: take that rate
+     * and clear the flag, which would otherwise (correctly) make every encoder read fail. */
+    stm32_clock.sysclk_hz = hz;
+    stm32_clock.faults = 0;
     stm32_motor_init();
     stm32_encoder_init();
     stm32_battery_init();

@@ -386,6 +386,14 @@ static void test_encoder(void **state) {
     hal_encoder_sample s;
     assert_int_equal(hal_encoder_read(&s), HAL_OK);
     assert_int_equal(s.count, -2);
+    /* On the HSI fallback the velocity timebase is untrusted: reads fail, *out unchanged. */
+    fake.hse_starts = false;
+    stm32_clock_init();
+    assert_int_not_equal(stm32_clock.faults, 0);
+    fake_tim2.CNT = 5;
+    assert_int_equal(hal_encoder_read(&s), HAL_EIO);
+    assert_int_equal(s.count, -2);
+    stm32_clock.faults = 0;
 }
 
 static void test_battery(void **state) {
