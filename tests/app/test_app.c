@@ -536,6 +536,32 @@ static void test_battery_fault_latches(void **state) {
     assert_int_equal(tel().state, ST_ENABLED);
 }
 
+static void test_fault_from_disabled_and_clear_to_disabled(void **state) {
+    (void)state;
+    tick(5);
+    assert_int_equal(tel().state, ST_DISABLED);
+    hal_mock.battery_mv = 31000; /* DISABLED -> FAULT in the same tick */
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    assert_int_equal(tel().faults, F_BATTERY | I_HEARTBEAT | I_SETPOINT);
+    hal_mock.battery_mv = 12000;
+    tick(1);
+    assert_int_equal(tel().state, ST_FAULT);
+    rx_command(1); /* FAULT -> DISABLED: clear, but no heartbeat or setpoint */
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_int_equal(tel().faults, I_HEARTBEAT | I_SETPOINT);
+    assert_false(hal_mock.motor_enabled);
+    /* FAULT -> ENABLED directly when everything else holds at the clear */
+    hal_mock.battery_mv = 3000;
+    alive(100.0f, 2);
+    assert_int_equal(tel().state, ST_FAULT);
+    hal_mock.battery_mv = 12000;
+    rx_command(1);
+    alive(100.0f, 1);
+    assert_int_equal(tel().state, ST_ENABLED);
+}
+
 static void test_encoder_fault_read_error(void **state) {
     (void)state;
     enable(200.0f);
@@ -1014,6 +1040,7 @@ int main(void) {
         cmocka_unit_test_setup(test_broadcast_disable_next_tick, setup),
         cmocka_unit_test_setup(test_disable_command_latches_until_clear, setup),
         cmocka_unit_test_setup(test_battery_fault_latches, setup),
+        cmocka_unit_test_setup(test_fault_from_disabled_and_clear_to_disabled, setup),
         cmocka_unit_test_setup(test_encoder_fault_read_error, setup),
         cmocka_unit_test_setup(test_encoder_fault_implausible_velocity, setup),
         cmocka_unit_test_setup(test_overrun_pending_tick, setup),
