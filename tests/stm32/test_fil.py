@@ -112,7 +112,8 @@ def test_tick_isr_runs_at_1khz_of_virtual_time(impl):
     # Jitter: every single period within 5 % (the plant, log and CAN RX IRQ run inside).
     assert min(gaps) > 0.95e6 and max(gaps) < 1.05e6, (min(gaps), max(gaps))
     assert kv["overruns"] == 0
-    assert kv["control_steps"] == TICKS  # 1 kHz control build: one step per tick
+    hz = int(os.environ.get("FIL_CONTROL_HZ", "1000"))
+    assert kv["control_steps"] == TICKS * hz // 1000  # one step every 1000/hz ticks
 
 
 def test_reaches_400_rad_s_within_1_percent(impl):
