@@ -114,7 +114,7 @@ flash-f205: $(BUILD)/stm32f205$(STM32_SUFFIX)/flywheel.elf
 STM32_DRV_TEST := $(BUILD)/tests/stm32/test-stm32-drivers
 STM32_DRV_TEST_SRCS := $(STM32_TEST_DIR)/fake/test_drivers.c $(STM32_TEST_DIR)/fake/fake_regs.c \
     $(addprefix $(STM32_DIR)/,stm32_can.c stm32_motor.c stm32_encoder.c stm32_battery.c \
-    stm32_iwdg.c stm32_clock.c stm32_tick.c)
+    stm32_iwdg.c stm32_clock.c stm32_tick.c) firmware/app/fw_rx_ring.c
 $(STM32_DRV_TEST): $(STM32_DRV_TEST_SRCS) $(wildcard $(STM32_TEST_DIR)/fake/*.h) $(STM32_HDRS)
 	@mkdir -p $(@D)
 	$(CC) $(CORE_CFLAGS) $(SAN) $(INCLUDES) -I$(STM32_DIR) -I$(STM32_TEST_DIR)/fake \

@@ -43,6 +43,7 @@ const stm32_periph stm32_hw = {
 
 hal_can_frame fake_can_sent[64];
 unsigned fake_can_nsent;
+fw_rx_ring fake_ring;
 hal_can_frame fake_rx[16];
 unsigned fake_nrx;
 unsigned fake_ticks;
@@ -87,6 +88,7 @@ void fake_reset(void) {
     fifo_n = 0;
     fake_can_nsent = 0;
     fake_nrx = 0;
+    fw_rx_ring_init(&fake_ring);
     fake_ticks = 0;
     fake_critical_depth = 0;
     last_iwdg_kr = 0;
@@ -268,10 +270,18 @@ void hal_critical_exit(hal_irq_state state) {
     fake_critical_depth--;
 }
 
+/* As the application's handler does: into the SPSC ring (firmware/app/fw_rx_ring.c). */
 void fw_isr_can_rx(const hal_can_frame *frame) {
-    if (fake_nrx < 16u) {
-        fake_rx[fake_nrx++] = *frame;
+    (void)fw_rx_ring_push(&fake_ring, frame);
+}
+
+unsigned fake_drain_ring(void) {
+    unsigned n = 0;
+    while (fake_nrx < 16u && fw_rx_ring_pop(&fake_ring, &fake_rx[fake_nrx])) {
+        fake_nrx++;
+        n++;
     }
+    return n;
 }
 
 void fw_isr_tick(void) {

@@ -10,6 +10,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "fw_rx_ring.h"
 #include "hal_can.h"
 #include "stm32_regs.h"
 
@@ -52,7 +53,10 @@ extern unsigned fake_can_nsent;
 /* Enter bus-off (TEC > 255), as the controller would after repeated TX errors. */
 void fake_can_go_bus_off(void);
 
-/* What the application side received (fw_isr_can_rx) and tick calls (fw_isr_tick). */
+/* The application side: fw_isr_can_rx pushes into fake_ring (the real SPSC ring);
+ * fake_drain_ring() pops it into fake_rx[] as the tick would. Tick calls: fake_ticks. */
+extern fw_rx_ring fake_ring;
+unsigned fake_drain_ring(void);
 extern hal_can_frame fake_rx[16];
 extern unsigned fake_nrx;
 extern unsigned fake_ticks;

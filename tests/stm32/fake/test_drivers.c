@@ -197,6 +197,7 @@ static void test_can_rx_into_ring(void **state) {
         stm32_isr_can1_rx0();
         fake_step();
     }
+    assert_int_equal(fake_drain_ring(), 3);
     assert_int_equal(fake_nrx, 3);
     assert_int_equal(fake_rx[0].id, ID_SETPOINT0);
     assert_int_equal(fake_rx[0].dlc, 4);
@@ -218,6 +219,7 @@ static void test_can_rx_into_ring(void **state) {
         stm32_isr_can1_rx0();
         fake_step();
     }
+    assert_int_equal(fake_drain_ring(), 3);
     assert_int_equal(fake_nrx, 6);
     assert_int_equal(fake_rx[5].data[0], 3); /* the newest overwrote the last stored */
     assert_false(fake_can1.RF0R & CAN_RFR_FOVR);
