@@ -673,6 +673,43 @@ static void test_reenable_from_estimate(void **state) {
     assert_near(tel().xhat, (double)G.ad * xc + (double)G.bd * u, 0.02 * x0);
 }
 
+/* Expected first output after a re-enable: reset(x0) then one step on measurement y. */
+static double first_u_after_reset(double x0, double r, double y) {
+    const double xc = x0 + (double)G.kalman_k * (y - x0);
+    const double u = (double)G.lqr_k * (r - xc) + (double)G.ff_r * r - (double)G.ff_rprev * x0;
+    return u > (double)G.u_max ? (double)G.u_max : u < -(double)G.u_max ? -(double)G.u_max : u;
+}
+
+static void test_reenable_within_one_control_period(void **state) {
+    (void)state;
+    /* At 50 Hz a disable and re-enable can fall between two control steps: the loop must
+     * still restart from the estimate (r_prev = xhat), not from the reference before the
+     * gap. That differs only when the last step saturated (xhat far from r_prev), so: a
+     * step from rest to 400 rad/s (clamped at u_max), then the gap, then a measurement
+     * that puts the next output inside the clamp. */
+    enable(400.0f);
+    to_next_step();
+    assert_near(tel().u, G.u_max, 1e-3);
+    rx(0u, 0, NULL);
+    tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    rx_heartbeat(HB_GO);
+    rx_setpoint(400.0f);
+    tick(1);
+    assert_int_equal(tel().state, ST_ENABLED);
+    const double x0 = (double)tel().xhat;
+    if (STEP > 1u) { /* 50 Hz: no step ran in the gap; the clamped step left x0 << 400 */
+        assert_true(x0 < 300.0);
+    }
+    hal_mock.encoder_count += (int32_t)(600.0 / (double)G.enc_vel); /* 600 rad/s */
+    to_next_step();
+    const double want = first_u_after_reset(x0, 400.0, (double)tel().y);
+    if (STEP > 1u) {
+        assert_true(fabs(want) < 0.9 * (double)G.u_max); /* not clamped: the check can tell */
+    }
+    assert_near(tel().u, want, FW_TEST_IMPL_FIXED ? 5e-3 : 1e-3);
+}
+
 /* ---- bad input: rejected, counted, output unchanged ---- */
 
 typedef struct bad_case {
@@ -1046,6 +1083,7 @@ int main(void) {
         cmocka_unit_test_setup(test_overrun_pending_tick, setup),
         cmocka_unit_test_setup(test_overrun_reentry, setup),
         cmocka_unit_test_setup(test_reenable_from_estimate, setup),
+        cmocka_unit_test_setup(test_reenable_within_one_control_period, setup),
         cmocka_unit_test_setup(test_bad_frames_rejected, setup),
         cmocka_unit_test_setup(test_setpoint_range_edges, setup),
         cmocka_unit_test_setup(test_bad_heartbeat_does_not_refresh, setup),
