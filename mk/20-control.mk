@@ -75,7 +75,7 @@ $(CTL_TEST_DIR)/bench_wpilib: tests/control/bench_wpilib.cpp tests/control/bench
 	    || { echo "bench-control: FAILED: robotpy-native-wpimath/wpiutil headers or libraries not found under" \
 	              "$(VENV)/lib/python3*/site-packages/native (run tools/bootstrap)" >&2; exit 1; }
 	@echo "bench-control: compiling WPILib's LinearSystemLoop (slow: Eigen and units templates)"
-	$(CXX) -std=c++20 -O2 -g -w -isystem $(CTL_WPI_NATIVE)/wpimath/include \
+	$(CXX) -std=c++20 $(WARN) -O2 -g -isystem $(CTL_WPI_NATIVE)/wpimath/include \
 	    -isystem $(CTL_WPI_NATIVE)/wpiutil/include -Itests/control $< \
 	    -L$(CTL_WPI_NATIVE)/wpimath/lib -L$(CTL_WPI_NATIVE)/wpiutil/lib -lwpimath -lwpiutil -o $@ \
 	    || { echo "bench-control: FAILED: WPILib's C++ LinearSystemLoop did not build against the wheel (see above)" >&2; exit 1; }
