@@ -36,8 +36,8 @@ step wait $dump
 # python-can on the same vcan0, each direction witnessed by can-utils.
 step "$repo/build/venv/bin/python" "$repo/tests/vcan/guest_can.py" python-can.json
 
-# A nested call must see vcan0 and run natively, not boot another VM.
-step "$repo/host_sim/with-vcan" sh -c 'echo nested-ran' >nested.out 2>nested.err
+# A nested call must see vcan0 and run natively, not boot another VM, even when asked to.
+step env WITH_VCAN=vm "$repo/host_sim/with-vcan" sh -c 'echo nested-ran' >nested.out 2>nested.err
 
 echo "written in the guest" >from-guest.txt
 

@@ -143,6 +143,19 @@ def test_bad_mode_rejected():
     assert r.stderr.decode() == "with-vcan: WITH_VCAN=bogus: allowed values are auto, native, vm\n"
 
 
+def test_mode_given_as_script_path_means_auto():
+    # What make exports when a makefile names the script WITH_VCAN. The bad timeout stops VM
+    # mode before any boot; native mode (if this kernel allows) just runs.
+    r = run([str(WITH_VCAN), "true"], {"WITH_VCAN": str(WITH_VCAN), "WITH_VCAN_TIMEOUT": "soon"})
+    err = r.stderr.decode()
+    assert "allowed values" not in err
+    if r.returncode == 0:
+        assert err.startswith("with-vcan: native ("), err
+    else:
+        assert r.returncode == 125
+        assert err == "with-vcan: WITH_VCAN_TIMEOUT=soon: must be a whole number of seconds >= 1\n"
+
+
 def test_timeout_kills_vm_with_message():
     limit = 20
     t0 = time.monotonic()
