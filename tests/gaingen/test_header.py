@@ -140,3 +140,17 @@ def test_make_gains_outputs():
     text = gen_h.read_text()
     assert f"#define FW_GAINS_HASH {js['hash']}u" in text
     assert "FW_GAINS_HAVE_50HZ 1" in text and "FW_GAINS_HAVE_1000HZ 1" in text
+
+
+def test_header_refuses_to_stand_in_for_the_contract(tmp_path):
+    """With the generated directory ahead of firmware/control, <fw_gains.h> would find the
+    generated file itself; the header must stop the build with a clear #error, not compile
+    against missing types."""
+    header, _ = generate(tmp_path, ["--config", str(CONF)])
+    src = tmp_path / "wrong_order.c"
+    src.write_text(f'#include "{header}"\nint main(void) {{ return 0; }}\n')
+    p = subprocess.run([CC, "-std=c11", *WARN, f"-I{tmp_path}", f"-I{ROOT / 'firmware/control'}",
+                        "-c", str(src), "-o", str(tmp_path / "wrong_order.o")],
+                       capture_output=True, text=True)
+    assert p.returncode != 0
+    assert "generated gains need firmware/control/fw_gains.h" in p.stderr
