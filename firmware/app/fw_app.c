@@ -102,9 +102,9 @@ static void fw_reject(void) {
     fw_app.rejected++;
 }
 
+/* Disabled until a setpoint arrives after it (fw_inhibits). */
 static void fw_broadcast_disable(void) {
     fw_app.broadcast_disabled = true;
-    fw_app.have_setpoint = false;
 }
 
 static void fw_handle_own(const hal_can_frame *f) {

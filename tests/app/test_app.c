@@ -578,6 +578,28 @@ static void test_encoder_fault_read_error(void **state) {
     assert_int_equal(tel().state, ST_ENABLED);
 }
 
+static void test_encoder_read_error_skips_the_period(void **state) {
+    (void)state;
+    /* counts over a period with a failed read are not trusted: no estimator update */
+    hal_mock.encoder_count = 0;
+    tick(3 * STEP);
+    to_next_step();
+    const float x0 = tel().xhat;
+    hal_mock.encoder_fault = true;
+    tick(1);
+    hal_mock.encoder_fault = false;
+    hal_mock.encoder_count += (int32_t)(200.0 / (double)G.enc_vel);
+    const uint32_t steps = tel().control_steps;
+    to_next_step();
+    assert_true(tel().control_steps > steps); /* the schedule still ran and kicked */
+    assert_true(tel().xhat == x0);
+    assert_int_equal(tel().state, ST_FAULT);
+    /* the next full period is measured again */
+    hal_mock.encoder_count += (int32_t)(200.0 / (double)G.enc_vel);
+    to_next_step();
+    assert_true(tel().xhat > x0 + 10.0f);
+}
+
 static void test_encoder_fault_implausible_velocity(void **state) {
     (void)state;
     enable(200.0f);
@@ -1079,6 +1101,7 @@ int main(void) {
         cmocka_unit_test_setup(test_battery_fault_latches, setup),
         cmocka_unit_test_setup(test_fault_from_disabled_and_clear_to_disabled, setup),
         cmocka_unit_test_setup(test_encoder_fault_read_error, setup),
+        cmocka_unit_test_setup(test_encoder_read_error_skips_the_period, setup),
         cmocka_unit_test_setup(test_encoder_fault_implausible_velocity, setup),
         cmocka_unit_test_setup(test_overrun_pending_tick, setup),
         cmocka_unit_test_setup(test_overrun_reentry, setup),
