@@ -100,7 +100,9 @@ def free_speed(plant):
     return -b / a * U_MAX
 
 
-SCENARIOS = ["spin_up", "spin_down", "reversal", "saturation", "noisy", "ball_dips"]
+SCENARIOS = ["spin_up", "spin_down", "reversal", "saturation", "noisy", "ball_dips",
+             "encoder_counts"]
+COUNTS_PER_REV = 2048  # encoder_counts: y is whole counts per period, as the firmware sees
 
 
 def scenario(name, w, t_real, time_scale):
@@ -122,6 +124,9 @@ def scenario(name, w, t_real, time_scale):
     elif name == "noisy":
         r[t >= 0.1] = 0.5 * w
         noise = 0.03 * w
+    elif name == "encoder_counts":  # quantization instead of Gaussian noise
+        r[t >= 0.1] = 0.6 * w
+        noise = 0.0
     elif name == "hold":  # used after reset(x0 = 0.6 w): nothing should move
         r[:] = 0.6 * w
     elif name == "ball_dips":  # balls through a shooter: sudden 20 % velocity drops
@@ -156,6 +161,9 @@ def run_wpilib(cfg, hz, name, seconds=4.0, seed=1, x0=0.0):
             x = x * dip_steps[k]
         xs[k] = x[0]
         y[k] = x[0] + noise * rng.standard_normal()
+        if name == "encoder_counts":
+            enc_vel = 2.0 * np.pi / (COUNTS_PER_REV * dt)
+            y[k] = np.round(x[0] / enc_vel) * enc_vel
         loop.setNextR([r[k]])
         loop.correct([y[k]])
         loop.predict(dt)
