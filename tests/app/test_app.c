@@ -730,6 +730,14 @@ static void test_reenable_within_one_control_period(void **state) {
         assert_true(fabs(want) < 0.9 * (double)G.u_max); /* not clamped: the check can tell */
     }
     assert_near(tel().u, want, FW_TEST_IMPL_FIXED ? 5e-3 : 1e-3);
+    /* and the step after it is a plain LinearSystemLoop step with r_prev = r */
+    const double x1 = (double)tel().xhat;
+    hal_mock.encoder_count += (int32_t)(400.0 / (double)G.enc_vel);
+    to_next_step();
+    const double y = (double)tel().y, xc = x1 + (double)G.kalman_k * (y - x1);
+    double u = (double)G.lqr_k * (400.0 - xc) + ((double)G.ff_r - (double)G.ff_rprev) * 400.0;
+    u = u > (double)G.u_max ? (double)G.u_max : u < -(double)G.u_max ? -(double)G.u_max : u;
+    assert_near(tel().u, u, FW_TEST_IMPL_FIXED ? 5e-3 : 1e-3);
 }
 
 /* ---- bad input: rejected, counted, output unchanged ---- */
