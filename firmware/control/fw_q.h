@@ -14,7 +14,8 @@
 
 #include "fw_gains.h"
 
-/* Saturate an int64 to int32: [INT32_MIN, INT32_MAX]. */
+/* Saturate an int64 to int32. Scaling and overflow: format unchanged (any), input any
+ * int64, output [INT32_MIN, INT32_MAX]; values outside go to the nearest end. */
 static inline int32_t fw_q_sat32(int64_t v) {
     if (v > INT32_MAX) {
         return INT32_MAX;
@@ -25,7 +26,8 @@ static inline int32_t fw_q_sat32(int64_t v) {
     return (int32_t)v;
 }
 
-/* |v| as uint64_t, defined for every v including INT64_MIN (gives 2^63). */
+/* |v| as uint64_t. Scaling and overflow: defined for every v, INT64_MIN gives 2^63 (the
+ * negation is done in uint64, where it cannot overflow). */
 static inline uint64_t fw_q_mag64(int64_t v) {
     return v < 0 ? (uint64_t)0 - (uint64_t)v : (uint64_t)v;
 }
@@ -74,17 +76,19 @@ static inline int64_t fw_q_add64_sat(int64_t a, int64_t b) {
     return a + b;
 }
 
-/* a - b saturated to int32: exact whenever the true difference fits. */
+/* a - b saturated to int32. Scaling and overflow: a, b in one format; the difference is
+ * exact in int64 (|a - b| < 2^32), then saturated: exact whenever it fits in int32. */
 static inline int32_t fw_q_sub_sat(int32_t a, int32_t b) {
     return fw_q_sat32((int64_t)a - (int64_t)b);
 }
 
-/* a + b saturated to int32. */
+/* a + b saturated to int32. Scaling and overflow: as fw_q_sub_sat. */
 static inline int32_t fw_q_add_sat(int32_t a, int32_t b) {
     return fw_q_sat32((int64_t)a + (int64_t)b);
 }
 
-/* Clamp v to [-lim, lim]; a negative lim is taken as 0. */
+/* Clamp v to [-lim, lim]. Scaling and overflow: v any int64 in lim's format; lim < 0 is
+ * taken as 0; the result fits int32 because |lim| <= INT32_MAX (never INT32_MIN). */
 static inline int32_t fw_q_clamp_sym(int64_t v, int32_t lim) {
     const int64_t l = lim < 0 ? 0 : (int64_t)lim;
     if (v > l) {
