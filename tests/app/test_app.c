@@ -972,7 +972,7 @@ static void test_status_periods_configured(void **state) {
 static void test_status_contents(void **state) {
     (void)state;
     plant p = {0};
-    hal_mock.battery_mv = 12345;
+    hal_mock.battery_mv = 12360; /* 123.6 -> 124: rounded, not truncated */
     enable(250.0f);
     run_plant(&p, 250.0f, 137);
     tick(10 - tel().ticks % 10u); /* land on a status 0 tick */
@@ -989,7 +989,7 @@ static void test_status_contents(void **state) {
     assert_non_null(s1);
     assert_int_equal(le16s(&s1->data[0]), (int)lround((double)y.y * 10.0));
     assert_int_equal(le16s(&s1->data[2]), 2500);
-    assert_int_equal(s1->data[4], 123);
+    assert_int_equal(s1->data[4], 124);
     assert_int_equal(s1->data[5], 0);
     assert_int_equal(s1->data[6], 0);
     assert_int_equal(s1->data[7], 0);
