@@ -128,3 +128,10 @@ test-app-softfloat: $(foreach r,$(FW_APP_RATES),$(APP_M3_OBJS_$(r)) $(APP_M3_CTL
 	  ! $(PY) tests/app/softfloat_callgraph.py $(FW_APP_M3_OBJDUMP) \
 	    $(APP_M3_OBJS_$(r)) $(APP_M3_CTL_$(r)_float) 2>/dev/null && \
 	  echo "softfloat: $(r) Hz fixed build clean; the float build is flagged (control)" && ) true
+
+# ---- size of the portable firmware (control + app, fixed, 1 kHz) on a Cortex-M3 ----
+# Object sizes before the linker drops unused sections: an upper bound for the image.
+.PHONY: bench-app
+BENCHES += bench-app
+bench-app: $(APP_M3_OBJS_1000) $(APP_M3_CTL_1000_fixed)
+	@arm-none-eabi-size -t $^ | awk 'END { printf "bench: app_m3_fixed_code_bytes %d B\nbench: app_m3_fixed_ram_bytes %d B\n", $$1 + $$2, $$2 + $$3 }'
