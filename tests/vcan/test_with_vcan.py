@@ -166,6 +166,12 @@ def test_timeout_kills_vm_with_message():
     assert elapsed < limit + 60  # killed, not left to run (generous: the machine is shared)
 
 
+def test_boot_that_takes_too_long_is_stopped():
+    r = run([str(WITH_VCAN), "true"], {"WITH_VCAN": "vm", "WITH_VCAN_BOOT_TIMEOUT": "1"})
+    assert r.returncode == 125, r.stderr.decode()
+    assert "did not reach CMD within 1 s (WITH_VCAN_BOOT_TIMEOUT)" in r.stderr.decode()
+
+
 def test_vm_that_cannot_boot_fails_clearly():
     # No init in the initramfs by that name: the kernel panics; we must report, not hang.
     r = run([str(WITH_VCAN), "true"], {"WITH_VCAN": "vm", "WITH_VCAN_APPEND": "rdinit=/no-such-init",
