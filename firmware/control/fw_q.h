@@ -60,7 +60,15 @@ static inline int64_t fw_q_rshift_round(int64_t v, unsigned shift) {
  * overflow; otherwise add with fw_q_add64_sat().
  */
 static inline int64_t fw_q_mul(fw_qcoef c, int32_t x) {
-    return fw_q_rshift_round((int64_t)c.mul * (int64_t)x, c.shift);
+    const int64_t p = (int64_t)c.mul * (int64_t)x;
+    const unsigned s = c.shift;
+    if (s > 62u) {
+        return fw_q_rshift_round(p, s); /* never for gaingen's gains: the general path */
+    }
+    /* 2^(s-1), and 0 for s = 0: the same rounding as fw_q_rshift_round, one branch less */
+    const uint64_t half = ((uint64_t)1 << s) >> 1;
+    const uint64_t r = (fw_q_mag64(p) + half) >> s; /* <= 2^62 + 2^61: no wrap */
+    return p < 0 ? -(int64_t)r : (int64_t)r;
 }
 
 /* a + b saturated to [INT64_MIN, INT64_MAX]. Used where the true sum can reach 2^63;

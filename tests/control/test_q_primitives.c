@@ -121,7 +121,7 @@ static void test_mul_extremes(void **state) {
                           3,         1355671306,    INT32_MAX - 1, INT32_MAX};
     const int32_t xs[] = {INT32_MIN, INT32_MIN + 1, -65536,        -3,       -2, -1, 0, 1, 2, 3,
                           65535,     273541565,     INT32_MAX - 1, INT32_MAX};
-    for (unsigned s = 0; s <= 62u; s++) {
+    for (unsigned s = 0; s <= 255u; s += s < 70u ? 1u : 37u) { /* gains stop at 62 */
         for (size_t i = 0; i < sizeof ms / sizeof ms[0]; i++) {
             for (size_t j = 0; j < sizeof xs / sizeof xs[0]; j++) {
                 check_mul(ms[i], (uint8_t)s, xs[j]);
