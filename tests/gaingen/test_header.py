@@ -14,10 +14,11 @@ from test_vs_wpimath import BASE, CONFIGS, to_args
 
 WARN = shlex.split(os.environ.get("WARN", "-Wall -Wextra -Werror -Wshadow -Wdouble-promotion"))
 CC = os.environ.get("CC", "gcc")
-F32_FIELDS = ["dt_s", "ad", "bd", "kalman_k", "lqr_k", "ff_r", "ff_rprev", "u_max", "r_max", "enc_vel"]
+F32_FIELDS = ["dt_s", "ad", "bd", "kalman_k", "lqr_k", "ff_r", "ff_rprev", "u_max", "r_max", "enc_vel",
+              "ad_m1"]
 F32_JSON = {"dt_s": "dt", "ad": "Ad", "bd": "Bd", "kalman_k": "kalman_K", "lqr_k": "lqr_K",
             "ff_r": "ff_r", "ff_rprev": "ff_rprev", "u_max": "u_max", "r_max": "r_max",
-            "enc_vel": "enc_vel"}
+            "enc_vel": "enc_vel", "ad_m1": "ad_m1"}
 Q_COEFS = ["ad", "bd", "kalman_k", "lqr_k", "ff_r", "ff_rprev", "enc_vel"]
 
 
@@ -105,6 +106,8 @@ def test_header_compiles_and_matches_json(tmp_path, args):
             want = want[0][0] if isinstance(want, list) else want
             assert float.fromhex(val) == float(np.float32(want)), (hz, f)
             assert same == "1"
+        # Ad - 1 is taken in double before rounding to float: Ad itself in float is too coarse.
+        assert rate["ad_m1"] == rate["Ad"][0][0] - 1.0, hz
         fx = rate["fixed"]
         for k in ("vel_frac", "volt_frac", "u_max", "r_max"):
             assert int(seen[(hz, "q", k)][0]) == fx[k], (hz, k)

@@ -602,6 +602,7 @@ std::string json_rate(const Gains &g, const Rate &r, const std::string &ind) {
     kv("dt", fmt_num(r.dt));
     kv("Ad", json_mat(r.ad));
     kv("Bd", json_mat(r.bd));
+    kv("ad_m1", fmt_num(r.ad(0, 0) - 1.0));
     kv("lqr_K", json_mat(r.lqr_k));
     kv("lqr_S", json_mat(r.lqr_s));
     kv("kalman_K", json_mat(r.kalman_k));
@@ -723,7 +724,8 @@ std::string header_doc(const Inputs &in, const Gains &g, uint32_t hash) {
                ".bd = " + c_float(r.bd(0, 0)), ".kalman_k = " + c_float(r.kalman_k(0, 0)),
                ".lqr_k = " + c_float(r.lqr_k(0, 0)), ".ff_r = " + c_float(r.ff_r(0, 0)),
                ".ff_rprev = " + c_float(r.ff_rprev(0, 0)), ".u_max = " + c_float(g.u_max),
-               ".r_max = " + c_float(g.r_max), ".enc_vel = " + c_float(r.enc_vel)});
+               ".r_max = " + c_float(g.r_max), ".enc_vel = " + c_float(r.enc_vel),
+               ".ad_m1 = " + c_float(r.ad(0, 0) - 1.0)});
         macro("FW_GAINS_Q_" + hz + "HZ_INIT",
               {".vel_frac = " + std::to_string(g.vel_frac),
                ".volt_frac = " + std::to_string(g.volt_frac),
