@@ -39,6 +39,8 @@ static const sim_opt sim_opts[] = {
     {"--rcvbuf", OPT_UINT, 4096, 268435456, "BYTES", "CAN socket receive buffer (default 4194304)"},
     {"--script-wait", OPT_UINT, 1, 60000, "MS",
      "lockstep: longest wait for a script frame to loop back (1000)"},
+    {"--overrun-us", OPT_UINT, 1, 1000000, "US",
+     "real time: a tick handler running this long is an overrun (default: one period)"},
     {"--watchdog-exit", OPT_FLAG, 0, 0, NULL,
      "exit with status 3 when the watchdog would reset the MCU"},
     {"--quiet", OPT_FLAG, 0, 0, NULL, "no progress messages"},
@@ -191,6 +193,8 @@ static int sim_apply(sim_config *cfg, const sim_opt *o, const char *value) {
         cfg->rcvbuf = (unsigned)v;
     } else if (!strcmp(n, "--script-wait")) {
         cfg->script_wait_ms = (unsigned)v;
+    } else if (!strcmp(n, "--overrun-us")) {
+        cfg->overrun_us = (unsigned)v;
     } else if (!strcmp(n, "--watchdog-exit")) {
         cfg->watchdog_exit = true;
     } else if (!strcmp(n, "--quiet")) {

@@ -32,6 +32,7 @@ typedef struct sim_config {
     unsigned setpoint_timeout_ms, status0_ms, status1_ms; /* 0 = firmware default */
     unsigned rcvbuf;                                      /* socket receive buffer, bytes */
     unsigned script_wait_ms; /* lockstep: longest wait for the script's own frames */
+    unsigned overrun_us;     /* real time: handler time reported as an overrun; 0 = one period */
     bool quiet;
     bool watchdog_exit; /* exit 3 when the watchdog would reset the MCU */
     sim_plant_params plant;

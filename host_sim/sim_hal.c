@@ -80,7 +80,9 @@ bool hal_tick_pending(void) {
     if (!sim_hal_state.realtime || sim_hal_state.tick_hz == 0) {
         return false;
     }
-    return sim_os_mono_ns() - sim_hal_state.tick_start_ns >= 1000000000ull / sim_hal_state.tick_hz;
+    uint64_t budget =
+        sim_hal_state.overrun_ns ? sim_hal_state.overrun_ns : 1000000000ull / sim_hal_state.tick_hz;
+    return sim_os_mono_ns() - sim_hal_state.tick_start_ns >= budget;
 }
 
 /* ---- hal_clock.h ---- */

@@ -28,6 +28,7 @@ typedef struct sim_hal {
     uint32_t tick_hz; /* 0 until hal_tick_start() */
     bool realtime;
     uint64_t tick_start_ns; /* real time mode: when the running tick handler started */
+    uint64_t overrun_ns;    /* handler time that counts as an overrun; 0 = one period */
     hal_motor_idle idle;
     bool bridge_on;
     int32_t duty_q15;

@@ -205,6 +205,7 @@ int sim_run(const sim_config *cfg) {
     sim_plant_init(&r.plant, &cfg->plant);
     const bool realtime = cfg->mode == SIM_MODE_REALTIME;
     sim_hal_setup(&r.plant, cfg->ifname, cfg->rcvbuf, realtime);
+    sim_hal_state.overrun_ns = (uint64_t)cfg->overrun_us * 1000u;
     sim_os_catch_signals();
 
     if (cfg->script != NULL) {

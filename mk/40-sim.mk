@@ -72,9 +72,10 @@ test-sim: $(SIM_TEST_BINS)
 
 # ---- make run: the README's main command ----
 RUN_DIR := $(BUILD)/run
+RUN_MODE ?= lockstep
 run: bootstrap $(HOST_BIN)/flywheel-sim
 	@mkdir -p $(RUN_DIR)
-	PY=$(PY) SIM=$(HOST_BIN)/flywheel-sim $(WITH_VCAN) host_sim/run-demo $(RUN_DIR)
+	PY=$(PY) SIM=$(HOST_BIN)/flywheel-sim RUN_MODE=$(RUN_MODE) $(WITH_VCAN) host_sim/run-demo $(RUN_DIR)
 	@$(PY) tools/plot_run.py $(RUN_DIR)
 
 # ---- benches ----

@@ -89,8 +89,11 @@ def main():
           % (s["setpoint"], s["t_enable"], s["rise_time_s"], s["settling_time_s"]))
     print("run: %d balls: worst dip %.1f rad/s, worst recovery to 1 %% %.3f s"
           % (len(balls), s["worst_dip_rad_s"], s["worst_recovery_s"]))
+    if st.get("script_tx"):
+        print("run: scripted roboRIO (flywheel-cli session --emit-script) put %d frames on the bus"
+              % st["script_tx"])
     if m:
-        print("run: client sent %s frames (%s send errors), received %s status frames" % m.groups())
+        print("run: client sent %s frames (%s send errors), decoded %s status frames off the bus" % m.groups())
     print("run: controller received %d frames (kernel drops %d), sent %d (dropped %d); deadline misses %d in %d ticks"
           % (st["frames_rx"], st["kernel_drops"], st["frames_tx"], st["tx_dropped"], st["deadline_misses"],
              st["ticks"]))

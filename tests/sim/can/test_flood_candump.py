@@ -93,7 +93,9 @@ def test_candump_status_periods_real_time_and_dbc_decode():
     db = cantools.database.load_file(str(DBC))
     c = candump_start([status0_id(0), status1_id(0)])
     p, stats = start_sim("candump-rt", "float-50", standard_script(),
-                         ["--mode", "realtime", "--duration", "2.0", "--status0-period", "10",
+                         # A Linux host (here an emulated one) is no RTOS: allow the handler
+                         # 20 ms before calling it an overrun; periods are what is checked.
+                         ["--mode", "realtime", "--overrun-us", "20000", "--duration", "2.0", "--status0-period", "10",
                           "--status1-period", "50"])
     p.communicate(timeout=120)
     assert p.returncode == 0
