@@ -31,9 +31,16 @@ void fw_loop_q_reset(fw_loop_q *loop, int32_t x0) {
 int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t y) {
     const int32_t xc =
         fw_q_sat32((int64_t)loop->xhat + fw_q_mul(g->kalman_k, fw_q_sub_sat(y, loop->xhat)));
-    const int64_t usum = fw_q_add64_sat(
-        fw_q_add64_sat(fw_q_mul(g->lqr_k, fw_q_sub_sat(r, xc)), fw_q_mul(g->ff_r, r)),
-        -fw_q_mul(g->ff_rprev, loop->r_prev));
+    const int32_t ed = fw_q_sub_sat(r, xc);
+    int64_t usum;
+    if (fw_q_shift_ok(g->lqr_k) && fw_q_shift_ok(g->ff_r) && fw_q_shift_ok(g->ff_rprev)) {
+        /* each term <= 2^61 in magnitude (fw_q_mul_s1): the plain sum cannot overflow */
+        usum = fw_q_mul_s1(g->lqr_k, ed) + fw_q_mul_s1(g->ff_r, r) -
+               fw_q_mul_s1(g->ff_rprev, loop->r_prev);
+    } else {
+        usum = fw_q_add64_sat(fw_q_add64_sat(fw_q_mul(g->lqr_k, ed), fw_q_mul(g->ff_r, r)),
+                              -fw_q_mul(g->ff_rprev, loop->r_prev));
+    }
     const int32_t u = fw_q_clamp_sym(usum, g->u_max);
     loop->xhat = fw_q_sat32(fw_q_mul(g->ad, xc) + fw_q_mul(g->bd, u));
     loop->r_prev = r;
