@@ -1,0 +1,64 @@
+"""tools/flywheel-cli against flywheel-sim over vcan."""
+import re
+import signal
+import subprocess
+import sys
+
+import cantools
+
+from simlib import (DBC, IFACE, ROOT, STATE_ENABLED, WORK, Script, read_csv, sim_bin, heartbeat)
+
+CLI = [sys.executable, str(ROOT / "tools/flywheel-cli"), "--interface", IFACE]
+
+
+def test_session_script_means_what_it_says_and_drives_the_sim():
+    WORK.mkdir(parents=True, exist_ok=True)
+    script = WORK / "cli-session.script"
+    c = subprocess.Popen(CLI + ["session", "--quiet", "--emit-script", str(script)], stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    line = c.stdout.readline()
+    assert "watching status" in line, line
+    db = cantools.database.load_file(str(DBC))
+    lines = [l.split() for l in script.read_text().splitlines() if l and not l.startswith("#")]
+    decoded = {}
+    for when, fr in lines:
+        fid, data = fr.split("#")
+        msg = db.get_message_by_frame_id(int(fid, 16))
+        decoded.setdefault(msg.name, []).append((when, msg.decode(bytes.fromhex(data), decode_choices=False)))
+    hb = decoded["RoboRioHeartbeat"][0][1]
+    assert hb["Enabled"] == 1 and hb["SystemWatchdog"] == 1 and hb["TestMode"] == 0
+    assert [d["Setpoint"] for _, d in decoded["Setpoint"]] == [400.0, 0.0]
+    assert decoded["Command"][0][1]["Command"] == 0
+    log = WORK / "cli-session.csv"
+    p = subprocess.run([sim_bin("fixed-1000"), "--mode", "lockstep", "--interface", IFACE, "--script", str(script),
+                        "--duration", "6.5", "--log", str(log), "--quiet"], capture_output=True, text=True,
+                       timeout=300)
+    c.send_signal(signal.SIGTERM)
+    out, _ = c.communicate(timeout=60)
+    assert p.returncode == 0, p.stderr
+    m = re.search(r"status frames received (\d+)", out)
+    # 6.5 s: 650 status 0, 65 status 1 and 65 status 2 frames went past the client.
+    assert m and int(m.group(1)) == 650 + 65 + 65, out
+    rows = read_csv(log)
+    at = lambda t: next(r for r in rows if r["t"] >= t)
+    assert at(4.0)["state"] == STATE_ENABLED and abs(at(4.0)["omega_true"] - 400.0) < 4.0
+    assert at(6.0)["state"] != STATE_ENABLED and at(6.0)["duty"] == 0.0
+
+
+def test_identity_request():
+    WORK.mkdir(parents=True, exist_ok=True)
+    s = Script().every(0, None, 20, heartbeat()).write(WORK / "cli-id.script")
+    sim = subprocess.Popen([sim_bin("float-50"), "--mode", "realtime", "--overrun-us", "20000", "--interface", IFACE,
+                            "--script", str(s)], stderr=subprocess.PIPE, text=True)
+    assert "ready" in sim.stderr.readline()
+    try:
+        out = subprocess.run(CLI + ["identity"], capture_output=True, text=True, timeout=120)
+    finally:
+        sim.send_signal(signal.SIGTERM)
+        sim.communicate(timeout=60)
+    assert out.returncode == 0, out.stderr
+    gains = (ROOT / "build/gen/fw_gains.h").read_text()
+    want_hash = int(re.search(r"#define FW_GAINS_HASH (0x[0-9a-fA-F]+)u", gains).group(1), 16)
+    assert "'ControlRate': 50" in out.stdout and "'Implementation': 0" in out.stdout, out.stdout
+    assert "'GainsHash': %d" % want_hash in out.stdout, out.stdout
+    assert sim.returncode == 0
