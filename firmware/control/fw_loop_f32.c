@@ -49,29 +49,44 @@ static float fw_ad_m1(const fw_gains_f32 *g) {
     return g->ad_m1 != 0.0f ? g->ad_m1 : g->ad - 1.0f;
 }
 
-/* NaN fails both comparisons; it must not reach the motor. */
+/* Clamp to +-u_max, shortest when saturated high or in range. A NaN u (or u_max) fails
+ * every comparison and becomes 0: it must not reach the motor. */
 static float fw_clamp_u(float u, float u_max) {
     if (u > u_max) {
         return u_max;
     }
+    if (u >= -u_max) {
+        return u;
+    }
+    /* not always true: u or u_max may be NaN (cppcheck assumes ordered floats) */
+    // cppcheck-suppress knownConditionTrueFalse
     if (u < -u_max) {
         return -u_max;
     }
-    if (u != u) {
-        return 0.0f;
-    }
-    return u;
+    return 0.0f;
 }
 
+/*
+ * One renormalization per step instead of one per update: the low part first collects
+ * the correction and the predict increment (c = lo + K e, then c + (ad_m1 xc + bd u)), and
+ * a single Fast2Sum folds it into hi. The correction and the increment are each far
+ * smaller than hi in steady state, so the unnormalized c is itself small and its float
+ * rounding is ~2^-24 of a correction (what the two-Fast2Sum form rounded too). xc, where
+ * a plain float is needed (ad_m1 xc), is hi + c rounded: its error is half an ulp of xhat
+ * times |ad_m1| << 1. The reference error r - xc is formed as (r - hi) - c, at full
+ * precision.
+ */
 float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float y) {
     const float am1 = fw_ad_m1(g);
-    float xh = loop->xhat, xl = loop->xhat_lo;
-    fw_df_add(&xh, &xl, g->kalman_k * ((y - xh) - xl)); /* correct */
-    const float uff = g->ff_r * (r - loop->r_prev) - (am1 * g->ff_r) * loop->r_prev;
-    const float u = fw_clamp_u(g->lqr_k * ((r - xh) - xl) + uff, g->u_max);
-    fw_df_add(&xh, &xl, am1 * xh + g->bd * u); /* predict */
-    loop->xhat = xh;
-    loop->xhat_lo = xl;
+    const float hi = loop->xhat;
+    const float c = loop->xhat_lo + g->kalman_k * ((y - hi) - loop->xhat_lo); /* correct */
+    const float rp = loop->r_prev;
+    const float uff = g->ff_r * (r - rp) - (am1 * g->ff_r) * rp;
+    const float u = fw_clamp_u(g->lqr_k * ((r - hi) - c) + uff, g->u_max);
+    const float lo = c + (am1 * (hi + c) + g->bd * u); /* predict */
+    const float h = hi + lo;                           /* Fast2Sum(hi, lo) */
+    loop->xhat = h;
+    loop->xhat_lo = lo - (h - hi);
     loop->r_prev = r;
     loop->u = u;
     return u;
