@@ -273,26 +273,22 @@ static void fw_send(const hal_can_frame *f) {
     }
 }
 
-static void fw_send_status0(void) {
-    fw_ctl_status cs;
+static void fw_send_status0(const fw_ctl_status *cs) {
     fw_status0 s;
     hal_can_frame f;
-    fw_ctl_get_status(&cs);
-    s.xhat_f32 = cs.xhat_f32;
-    s.u_mv = cs.u_mv;
+    s.xhat_f32 = cs->xhat_f32;
+    s.u_mv = cs->u_mv;
     s.state = (uint8_t)fw_app.state;
     s.faults = (uint8_t)(fw_app.latched | fw_inhibits());
     fw_encode_status0(&s, fw_app.device, &f);
     fw_send(&f);
 }
 
-static void fw_send_status1(void) {
-    fw_ctl_status cs;
+static void fw_send_status1(const fw_ctl_status *cs) {
     fw_status1 s;
     hal_can_frame f;
-    fw_ctl_get_status(&cs);
-    s.y_dradps = cs.y_dradps;
-    s.r_dradps = cs.r_dradps;
+    s.y_dradps = cs->y_dradps;
+    s.r_dradps = cs->r_dradps;
     s.battery_dv = fw_battery_dv(fw_app.battery_mv);
     s.rejected_frames = fw_counter_u8(fw_app.rejected);
     s.rx_overflows = fw_counter_u8(fw_rx_ring_overflows(&fw_app_ring));
@@ -328,13 +324,22 @@ static void fw_send_status2(void) {
 }
 
 static void fw_status_frames(void) {
+    /* The controller's status fields are read at most once per tick: nothing between the
+     * two sends changes them (they only change in the control step, in this context). */
+    fw_ctl_status cs;
+    bool have_cs = false;
     if (--fw_app.status0_due == 0u) {
         fw_app.status0_due = fw_app.status0_period;
-        fw_send_status0();
+        fw_ctl_get_status(&cs);
+        have_cs = true;
+        fw_send_status0(&cs);
     }
     if (--fw_app.status1_due == 0u) {
         fw_app.status1_due = fw_app.status1_period;
-        fw_send_status1();
+        if (!have_cs) {
+            fw_ctl_get_status(&cs);
+        }
+        fw_send_status1(&cs);
         fw_send_status2(); /* same period as status 1 */
     }
     if (fw_app.identity_requested) {
