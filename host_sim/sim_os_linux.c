@@ -10,6 +10,7 @@
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <poll.h>
 #include <signal.h>
@@ -221,6 +222,13 @@ void sim_os_can_get_stats(int h, sim_os_can_stats *out) {
         return;
     }
     *out = s->stats;
+    /* SO_RXQ_OVFL comes only with a later frame; SO_MEMINFO has the socket's drop total now. */
+    uint32_t mem[SK_MEMINFO_VARS];
+    socklen_t len = sizeof mem;
+    if (s->fd >= 0 && getsockopt(s->fd, SOL_SOCKET, SO_MEMINFO, mem, &len) == 0 &&
+        len >= (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mem[0])) {
+        out->kernel_drops = mem[SK_MEMINFO_DROPS];
+    }
 }
 
 void sim_os_can_close(int h) {

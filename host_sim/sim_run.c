@@ -43,7 +43,8 @@ typedef struct sim_runner {
     sim_os_frame expect[SIM_EXPECT_MAX];
     unsigned n_expect, expect_head;
     uint64_t script_tx, script_tx_dropped, script_lost, external_rx;
-    uint64_t script_to_fw; /* script frames sent that pass the firmware's filters */
+    uint64_t script_to_fw;  /* script frames sent that pass the firmware's filters */
+    uint64_t rx_after_stop; /* frames read at shutdown, not given to the firmware */
     uint64_t deadline_misses;
     uint64_t ticks;
     bool stop; /* --watchdog-exit after an expiry */
@@ -160,7 +161,8 @@ static void sim_write_stats(const sim_runner *r, double wall_s) {
              "\"wall_time_s\": %.6f,\n"
              " \"speed_x\": %.1f, \"deadline_misses\": %llu, \"frames_rx\": %llu, \"external_rx\": "
              "%llu,\n"
-             " \"kernel_drops\": %llu, \"error_frames\": %llu, \"frames_tx\": %llu, "
+             " \"rx_after_stop\": %llu, \"kernel_drops\": %llu, \"error_frames\": %llu, "
+             "\"frames_tx\": %llu, "
              "\"tx_dropped\": %u,\n"
              " \"script_tx\": %llu, \"script_to_fw\": %llu, \"script_tx_dropped\": %llu, "
              "\"script_lost\": %llu,\n"
@@ -172,8 +174,8 @@ static void sim_write_stats(const sim_runner *r, double wall_s) {
              (unsigned)tm.ticks, (unsigned)tm.control_steps, sim_s, wall_s,
              wall_s > 0.0 ? sim_s / wall_s : 0.0, (unsigned long long)r->deadline_misses,
              (unsigned long long)cs.rx_frames, (unsigned long long)r->external_rx,
-             (unsigned long long)cs.kernel_drops, (unsigned long long)cs.error_frames,
-             (unsigned long long)sim_hal_state.tx_frames,
+             (unsigned long long)r->rx_after_stop, (unsigned long long)cs.kernel_drops,
+             (unsigned long long)cs.error_frames, (unsigned long long)sim_hal_state.tx_frames,
              (unsigned)sim_hal_state.counters.tx_dropped, (unsigned long long)r->script_tx,
              (unsigned long long)r->script_to_fw, (unsigned long long)r->script_tx_dropped,
              (unsigned long long)r->script_lost, (unsigned)tm.rejected_frames,
@@ -284,6 +286,15 @@ int sim_run(const sim_config *cfg) {
         }
     }
     const double wall_s = (double)(sim_os_mono_ns() - start_ns) / 1e9;
+    /* Read what is still queued (the firmware has stopped): the kernel reports socket drops
+     * only along with a later frame, so this makes the drop count final. */
+    sim_os_frame left;
+    const uint64_t drain_end = sim_os_mono_ns() + 1000000000u; /* a bus that never goes quiet */
+    do {
+        while (sim_os_can_recv(sim_hal_state.can_h, &left) == 1) {
+            r.rx_after_stop++;
+        }
+    } while (sim_os_mono_ns() < drain_end && sim_os_can_wait(sim_hal_state.can_h, 20) == 1);
     int rc = 0;
     if (r.log != NULL && fclose(r.log) != 0) {
         fprintf(stderr, "flywheel-sim: --log: write error on '%s'\n", cfg->log_path);

@@ -58,7 +58,8 @@ def test_flood_no_missed_step_every_drop_counted(variant):
     # Every frame received went to the firmware: all but the script's valid frames must show up
     # as rejected or as ring overflows.
     bad = st["rejected_frames"] + st["rx_overflows"]
-    assert st["frames_rx"] - st["script_to_fw"] <= bad <= st["frames_rx"], st
+    to_fw = st["frames_rx"] - st["rx_after_stop"]
+    assert to_fw - st["script_to_fw"] <= bad <= to_fw, st
     # No missed control step in lockstep, no overrun.
     step = 1000 // st["control_hz"]
     assert st["ticks"] > 0 and st["control_steps"] == st["ticks"] // step
