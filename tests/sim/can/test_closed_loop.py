@@ -23,6 +23,7 @@ def test_spin_up_within_1pct_in_half_a_second(variant):
     assert max(r["u"] for r in rows) > 11.0, "spin-up should saturate near u_max"
     assert st["control_steps"] == st["ticks"] // (1000 // st["control_hz"])
     assert st["script_lost"] == 0 and st["rejected_frames"] == 0 and st["overruns"] == 0
+    assert st["watchdog_expired"] == 0  # kicked every control step
 
 
 @pytest.mark.parametrize("variant", ["float-1000", "fixed-1000"])
