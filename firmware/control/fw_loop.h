@@ -34,8 +34,9 @@ void fw_loop_f32_reset(fw_loop_f32 *loop, float x0);
 /* One control step with reference r and measurement y (rad/s). Returns the clamped u (V). */
 float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float y);
 
-/* Added: estimator only, motor not driven: correct with y, predict with u = 0, then
- * r_prev = xhat and u = 0 (the feedforward restarts from the estimate, as after reset). */
+/* Added: estimator only, bridge open (coasting, no motor current): correct with y, then
+ * predict with zero motor torque, which leaves xhat unchanged; r_prev = xhat and u = 0
+ * (the feedforward restarts from the estimate, as after reset). */
 void fw_loop_f32_observe(fw_loop_f32 *loop, const fw_gains_f32 *g, float y);
 
 /* ---- fixed point (formats in fw_gains_q) ---- */

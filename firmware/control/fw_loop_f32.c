@@ -92,10 +92,13 @@ float fw_loop_f32_step(fw_loop_f32 *loop, const fw_gains_f32 *g, float r, float 
     return u;
 }
 
+/* The bridge is open while not driving, so no current flows: the input that makes the
+ * model's torque zero is the back-EMF voltage, and with it predict is the identity.
+ * Predicting with u = 0 V would model shorted terminals (braking) and drag the estimate
+ * far below a coasting wheel, so re-enabling would start from a wrong speed. */
 void fw_loop_f32_observe(fw_loop_f32 *loop, const fw_gains_f32 *g, float y) {
     float xh = loop->xhat, xl = loop->xhat_lo;
     fw_df_add(&xh, &xl, g->kalman_k * ((y - xh) - xl));
-    fw_df_add(&xh, &xl, fw_ad_m1(g) * xh);
     loop->xhat = xh;
     loop->xhat_lo = xl;
     loop->r_prev = xh;

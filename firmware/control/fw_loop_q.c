@@ -48,11 +48,11 @@ int32_t fw_loop_q_step(fw_loop_q *loop, const fw_gains_q *g, int32_t r, int32_t 
     return u;
 }
 
-/* Correct with y, predict with u = 0; same scaling as fw_loop_q_step. */
+/* Correct with y; predict with zero motor current (open bridge), which leaves the estimate
+ * unchanged (see fw_loop_f32_observe). Same scaling as the correct of fw_loop_q_step. */
 void fw_loop_q_observe(fw_loop_q *loop, const fw_gains_q *g, int32_t y) {
-    const int32_t xc =
+    loop->xhat =
         fw_q_sat32((int64_t)loop->xhat + fw_q_mul(g->kalman_k, fw_q_sub_sat(y, loop->xhat)));
-    loop->xhat = fw_q_sat32(fw_q_mul(g->ad, xc));
     loop->r_prev = loop->xhat;
     loop->u = 0;
 }

@@ -198,12 +198,16 @@ typedef struct plant {
     double acc; /* fractional encoder counts not yet emitted */
 } plant;
 
-/* Advance one tick: the plant moves 1/STEP of a control period per tick. */
+/* Advance one tick: the plant moves 1/STEP of a control period per tick. With the bridge
+ * open no current flows, so a (frictionless) wheel coasts at constant speed. */
 static void plant_tick(plant *p) {
-    const double volts = (double)hal_mock_output() / 32767.0 * (double)hal_mock.battery_mv / 1000.0;
-    const double a = pow((double)G.ad, 1.0 / (double)STEP);
-    const double b = (double)G.bd * (1.0 - a) / (1.0 - (double)G.ad);
-    p->v = a * p->v + b * volts;
+    if (hal_mock.motor_enabled) {
+        const double volts =
+            (double)hal_mock_output() / 32767.0 * (double)hal_mock.battery_mv / 1000.0;
+        const double a = pow((double)G.ad, 1.0 / (double)STEP);
+        const double b = (double)G.bd * (1.0 - a) / (1.0 - (double)G.ad);
+        p->v = a * p->v + b * volts;
+    }
     p->acc += p->v / (double)G.enc_vel / (double)STEP;
     const double whole = floor(p->acc);
     p->acc -= whole;
@@ -664,16 +668,17 @@ static void test_reenable_from_estimate(void **state) {
     run_plant(&p, 300.0f, 2000);
     assert_near(p.v, 300.0, 6.0); /* closed loop reached the reference */
     assert_near(tel().xhat, 300.0, 6.0);
-    /* disable: the flywheel coasts, the estimator follows it */
+    /* disable: the bridge opens and the flywheel coasts; the estimator must keep tracking
+     * it (a 0 V predict would model shorted terminals and drag the estimate down) */
     rx_command(0);
-    for (unsigned i = 0; i < 40; i++) {
+    for (unsigned i = 0; i < 200; i++) {
         plant_tick(&p);
         tick(1);
         assert_false(hal_mock.motor_enabled);
     }
     const double v_then = p.v;
-    assert_true(v_then < 250.0 && v_then > 10.0);
-    assert_near(tel().xhat, v_then, (1.0 - (double)G.ad) * v_then + 2.0);
+    assert_near(v_then, 300.0, 6.0);
+    assert_near(tel().xhat, v_then, 2.0 * (double)G.enc_vel + 1e-2);
     /* re-enable at the current estimate: the loop restarts from it (r_prev = xhat), so
      * the first output is the holding voltage plus feedback on the new measurement, not a
      * feedforward step from a stale r_prev */

@@ -258,12 +258,35 @@ static void test_f32_observe(void **state) {
     fw_loop_f32 l;
     fw_loop_f32_reset(&l, 0.0f);
     double x = 0.0;
-    const double k = GF50.kalman_k, ad = GF50.ad;
+    const double k = GF50.kalman_k;
     for (int i = 0; i < 50; i++) {
         fw_loop_f32_observe(&l, &GF50, 200.0f);
-        x = ad * (x + k * (200.0 - x));
+        x = x + k * (200.0 - x); /* coasting: zero-current predict holds the estimate */
         assert_true(fabs((double)l.xhat + (double)l.xhat_lo - x) < 1e-3);
         assert_true(l.u == 0.0f && l.r_prev == l.xhat);
+    }
+}
+
+/* A coasting wheel (open bridge) keeps its speed: the estimate must settle on y, not be
+ * dragged towards 0 by a 0 V predict. Reference: the Kalman recursion in double. */
+static void test_q_observe_coasting(void **state) {
+    (void)state;
+    const fw_gains_q *gs[] = {&GQ50, &GQ1K};
+    for (size_t i = 0; i < 2; i++) {
+        const fw_gains_q *g = gs[i];
+        const double lsb = ldexp(1.0, -g->vel_frac);
+        const double k = (double)g->kalman_k.mul * ldexp(1.0, -g->kalman_k.shift);
+        const int32_t y = (int32_t)lrint(398.0 / lsb);
+        fw_loop_q l;
+        fw_loop_q_reset(&l, 0);
+        double x = 0.0;
+        for (int n = 0; n < 2000; n++) {
+            fw_loop_q_observe(&l, g, y);
+            x = x + k * ((double)y - x);
+            assert_true(fabs((double)l.xhat - x) <= 2.0 + 1e-9 * fabs(x));
+            assert_true(l.u == 0 && l.r_prev == l.xhat);
+        }
+        assert_true(fabs((double)l.xhat - (double)y) <= 2.0);
     }
 }
 
@@ -469,6 +492,7 @@ int main(void) {
         cmocka_unit_test(test_f32_without_ad_m1_still_close),
         cmocka_unit_test(test_f32_nan_and_inf_never_reach_the_motor),
         cmocka_unit_test(test_f32_observe),
+        cmocka_unit_test(test_q_observe_coasting),
         cmocka_unit_test(test_duty_battery_faults),
         cmocka_unit_test(test_duty_against_reference),
         cmocka_unit_test(test_angle_f32),
