@@ -27,6 +27,12 @@ STM32_DEVICE_NUMBER ?= 0
 # -O2 over -Os: measured in docs/stm32.md (fewer instructions per step and per tick for a
 # few hundred bytes of flash, far inside both budgets).
 STM32_OPT ?= -O2
+# -flto on firmware/app + firmware/control objects only: the app's const gains then
+# constant-propagate into the inlined control step, and the small app helpers inline into
+# the tick (docs/stm32.md: worst tick ISR 1036 -> 893 instructions, F205 1400 -> 1075). The port
+# and test objects stay out of LTO so that the FIL image's -Wl,--wrap=fw_isr_tick (called
+# from the port's SysTick handler) still applies. STM32_LTO= builds without it.
+STM32_LTO ?= -flto
 # Build another variant side by side, e.g. make STM32_OPT=-Os STM32_SUFFIX=-Os bench-stm32
 STM32_SUFFIX ?=
 
@@ -67,9 +73,11 @@ BENCH_DIR := $(STM32_TEST_DIR)/bench
 define stm32_target
 $(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o: %.c $(STM32_HDRS) $(FIL_HDRS) mk/50-stm32.mk
 	@mkdir -p $$(@D)
-	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_CFLAGS) $$(STM32_CPPFLAGS) -I$(STM32_TEST_DIR) -I$(FIL_DIR) -c $$< -o $$@
+	$(ARM_CC) $(STM32_ARCH_$(1)) $(STM32_CFLAGS) $$(STM32_OBJ_LTO) $$(STM32_CPPFLAGS) -I$(STM32_TEST_DIR) -I$(FIL_DIR) -c $$< -o $$@
 
 STM32_APP_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(FW_CORE_SRCS) $(FW_CTL_SRC_$(STM32_IMPL_$(1))))
+# Link-time optimization of the application and control code only (see STM32_LTO).
+$$(STM32_APP_OBJS_$(1)): STM32_OBJ_LTO := $(STM32_LTO)
 STM32_BASE_OBJS_$(1) := $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(STM32_BASE_SRCS) $(STM32_CHIP_$(1)))
 
 $(BUILD)/$(1)$(STM32_SUFFIX)/flywheel.elf: $$(STM32_BASE_OBJS_$(1)) $$(patsubst %.c,$(BUILD)/$(1)$(STM32_SUFFIX)/obj/%.o,$(STM32_IO_SRCS) $(STM32_DIR)/stm32_main.c) $$(STM32_APP_OBJS_$(1)) $(STM32_DIR)/stm32f4.ld
