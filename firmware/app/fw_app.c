@@ -36,6 +36,7 @@
 /* Disables the RX ISR could not queue (ring full); applied after the drain. */
 #define FW_LOST_BROADCAST 1u
 #define FW_LOST_COMMAND   2u
+#define FW_LOST_ROBOT     4u /* a heartbeat saying "not enabled" (the normal FRC disable) */
 
 #define FW_AGE_MAX 0xFFFFFFFFu
 
@@ -178,8 +179,12 @@ void fw_isr_can_rx(const hal_can_frame *frame) {
     }
     /* Ring full (counted by the ring). A dropped disable must still take effect. */
     const uint32_t disable_cmd = FW_CAN_OWN_ID(FW_API_CLASS_CONTROL, FW_API_COMMAND, fw_app.device);
+    const uint8_t need = FW_HEARTBEAT_ENABLED | FW_HEARTBEAT_SYSWATCHDOG;
     if (frame->id == FW_CAN_BROADCAST_DISABLE_ID) {
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_BROADCAST);
+    } else if (frame->id == FW_CAN_HEARTBEAT_ID && frame->dlc == FW_HEARTBEAT_DLC &&
+               (frame->data[FW_HEARTBEAT_FLAGS_BYTE] & need) != need) {
+        atomic_fetch_or(&fw_app_lost_disables, FW_LOST_ROBOT);
     } else if (frame->id == disable_cmd && frame->dlc == FW_COMMAND_DLC &&
                frame->data[0] == FW_CMD_DISABLE) {
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_COMMAND);
@@ -371,6 +376,9 @@ static void fw_tick_body(void) {
     }
     if ((lost & FW_LOST_COMMAND) != 0u) {
         fw_app.command_disabled = true;
+    }
+    if ((lost & FW_LOST_ROBOT) != 0u) {
+        fw_app.heartbeat_flags = 0; /* robot disabled; the age is not refreshed */
     }
 
     /* after the frames, so a clear-faults command cannot clear a fault present now */

@@ -911,6 +911,28 @@ static void test_ring_full_disable_still_applies(void **state) {
     assert_int_equal(tel().state, ST_DISABLED);
     alive(200.0f, 50);
     assert_int_equal(tel().state, ST_DISABLED); /* latched like a queued one */
+    /* and a heartbeat saying the robot is disabled (FRC's normal disable), while the robot
+     * code keeps sending setpoints: cut in this tick, not at the 100 ms heartbeat timeout */
+    const uint8_t disabled_flags[] = {0, HB_SYSWD, HB_ENABLED};
+    for (unsigned k = 0; k < 3; k++) {
+        app_start(0, 0, 0, 0);
+        enable(200.0f);
+        to_next_step();
+        assert_true(hal_mock.motor_enabled);
+        for (unsigned i = 0; i < FW_RX_RING_SIZE_TEST; i++) {
+            rx_setpoint(200.0f);
+        }
+        rx_heartbeat(disabled_flags[k]); /* dropped: the ring is full */
+        tick(1);
+        assert_int_equal(tel().state, ST_DISABLED);
+        assert_false(hal_mock.motor_enabled);
+        rx_setpoint(200.0f);
+        tick(1);
+        assert_int_equal(tel().state, ST_DISABLED); /* until an enabled heartbeat */
+        rx_heartbeat(HB_GO);
+        tick(1);
+        assert_int_equal(tel().state, ST_ENABLED);
+    }
 }
 
 static void test_ring_fifo_across_index_wrap(void **state) {
