@@ -1,6 +1,7 @@
 """The generated header: compiles as C11 under the project's strict warnings (and the core's
 -Wconversion), instantiates every initializer, and agrees with the JSON to the bit."""
 import json
+import math
 import os
 import re
 import shlex
@@ -117,6 +118,9 @@ def test_header_compiles_and_matches_json(tmp_path, args):
             assert same == "1"
     assert seen[("hash",)] == [js["hash"][2:]]
     assert int(seen[("cpr",)][0]) == js["inputs"]["counts_per_rev"]
+    a = js["A"][0][0]
+    tau = min(math.ceil(-1000.0 / a), 60000) if a < 0 else 60000
+    assert re.search(r"#define FW_GAINS_PLANT_TAU_MS %du\n" % tau, text), tau
     assert js["hash"] == "0x%08x" % fnv1a32(canonical_from_json(js["inputs"]))
     rates_in_header = re.findall(r"#define FW_GAINS_HAVE_(\d+)HZ 1", text)
     assert rates_in_header == list(js["rates"])

@@ -697,6 +697,13 @@ std::string header_doc(const Inputs &in, const Gains &g, uint32_t hash) {
     s += "#define FW_GAINS_COUNTS_PER_REV " + std::to_string(in.counts_per_rev) + "u\n";
     s += "#define FW_GAINS_U_MAX_V " + c_float(g.u_max) + "\n";
     s += "#define FW_GAINS_R_MAX_RAD_S " + c_float(g.r_max) + "\n";
+    // Mechanical time constant -1/A (ceil, ms): how long the plant may legitimately take to
+    // answer the input; the app's encoder plausibility check scales with it. A = 0 (kV = 0)
+    // has no time constant: one minute stands in.
+    const double a_cont = g.a(0, 0);
+    const double tau_ms = a_cont < 0.0 ? std::ceil(-1000.0 / a_cont) : 60000.0;
+    s += "#define FW_GAINS_PLANT_TAU_MS " +
+         std::to_string(static_cast<long>(tau_ms < 60000.0 ? tau_ms : 60000.0)) + "u\n";
     s += "#define FW_GAINS_INPUT_DELAY_S " + c_float(in.input_delay) + "\n";
     s += "#define FW_GAINS_VEL_FRAC " + std::to_string(g.vel_frac) + "u\n";
     s += "#define FW_GAINS_VOLT_FRAC " + std::to_string(g.volt_frac) + "u\n";
