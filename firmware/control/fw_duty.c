@@ -44,7 +44,8 @@ fw_duty_status fw_duty_f32(float volts, uint32_t battery_mv, int32_t *duty_q15) 
  *   out: duty Q15 = round_half_away(32767 * V / V_battery), saturated to +-32767.
  *   Computed exactly on the magnitude: |volts| * 32767000 < 2^31 * 2^25 = 2^56, divided
  *   by battery_mv * 2^volt_frac (< 2^15 * 2^48 = 2^63 for volt_frac <= 48) with
- *   (num + den/2) / den. volt_frac > 48: |V| < 2^-17 V, whose duty rounds to 0.
+ *   (num + den/2) / den, taken as a shift and a 32-bit division (below). volt_frac > 48:
+ *   |V| < 2^-17 V, whose duty rounds to 0.
  */
 fw_duty_status fw_duty_q(int32_t volts, uint8_t volt_frac, uint32_t battery_mv, int32_t *duty_q15) {
     *duty_q15 = 0;
@@ -57,10 +58,15 @@ fw_duty_status fw_duty_q(int32_t volts, uint8_t volt_frac, uint32_t battery_mv, 
     const int64_t v = volts;
     const uint64_t num = (uint64_t)(v < 0 ? -v : v) * FW_DUTY_Q15_PER_MV;
     const uint64_t den = (uint64_t)battery_mv << volt_frac;
-    uint64_t q = (num + den / 2u) / den;
-    if (q > (uint64_t)FW_DUTY_Q15_MAX) {
-        q = FW_DUTY_Q15_MAX;
+    /* q = floor(n / den) with n = num + den/2 < 2^63, den = mv 2^volt_frac: by nested
+     * floors q = floor(floor(n / 2^volt_frac) / mv), and q >= 32768 exactly when
+     * floor(n / 2^volt_frac) >= 32768 mv. Below that, n >> volt_frac < 32768 * 30000 < 2^30,
+     * so one 32-bit division finishes it: no 64-bit division (a libgcc call on the M3). */
+    const uint64_t n_hi = (num + den / 2u) >> volt_frac;
+    int32_t q = FW_DUTY_Q15_MAX;
+    if (n_hi < (uint64_t)32768u * battery_mv) {
+        q = (int32_t)((uint32_t)n_hi / battery_mv); /* < 32768 */
     }
-    *duty_q15 = v < 0 ? -(int32_t)q : (int32_t)q;
+    *duty_q15 = v < 0 ? -q : q;
     return FW_DUTY_OK;
 }
