@@ -40,6 +40,18 @@
 
 #define FW_AGE_MAX 0xFFFFFFFFu
 
+/*
+ * Encoder plausibility. Driven with at least 10 % duty, a wheel must turn, and turn the way
+ * it is pushed, within twice the plant's time constant plus 100 ms (FW_GAINS_PLANT_TAU_MS,
+ * from gaingen): that covers a full-voltage reversal from free speed. A reversed,
+ * unplugged or slipping encoder, or a jammed wheel, otherwise keeps full voltage on while
+ * the loop believes the wheel is slow; this latches FW_FAULT_ENCODER instead.
+ */
+#define FW_PLAUSIBLE_DUTY   (HAL_MOTOR_DUTY_MAX / 10)
+#define FW_PLAUSIBLE_COUNTS 1 /* per control period: at most one count of jitter */
+#define FW_PLAUSIBLE_MS     (2u * (FW_GAINS_PLANT_TAU_MS) + 100u)
+#define FW_STEP_MS          (1000u / (FW_CONTROL_HZ))
+
 typedef struct fw_app_state {
     bool initialized;
     uint8_t device;
@@ -64,6 +76,8 @@ typedef struct fw_app_state {
     bool period_ok;     /* every read since the last control step succeeded */
     int32_t step_count; /* count at the last control step */
     bool step_count_ok;
+    uint32_t implausible_ms; /* driven against or without encoder motion this long */
+    int32_t last_duty;       /* duty applied over the current control period, Q15 */
     uint32_t battery_mv;
     uint32_t rejected;
     uint32_t overruns;
@@ -94,6 +108,7 @@ static int32_t fw_count_delta(int32_t a, int32_t b) {
 
 static void fw_output_off(void) {
     hal_motor_disable();
+    fw_app.last_duty = 0;
     fw_ctl_output_off();
 }
 
@@ -232,6 +247,17 @@ static void fw_latch(uint8_t fault) {
     fw_app.latched |= fault;
 }
 
+/* Driven one way (|duty| >= 10 %) while the encoder shows no motion or the other way. */
+static bool fw_encoder_implausible(int32_t counts, int32_t duty) {
+    if (duty >= FW_PLAUSIBLE_DUTY) {
+        return counts <= FW_PLAUSIBLE_COUNTS;
+    }
+    if (duty <= -FW_PLAUSIBLE_DUTY) {
+        return counts >= -FW_PLAUSIBLE_COUNTS;
+    }
+    return false;
+}
+
 static void fw_control_step(void) {
     const bool valid = fw_app.step_count_ok && fw_app.period_ok && fw_app.count_ok;
     const bool closed = fw_app.state == FW_STATE_ENABLED;
@@ -242,8 +268,18 @@ static void fw_control_step(void) {
             fw_ctl_reset_to_estimate();
             fw_app.need_reset = false;
         }
-        faults = fw_ctl_step(fw_count_delta(fw_app.count, fw_app.step_count), closed,
-                             fw_app.battery_mv, &duty);
+        const int32_t counts = fw_count_delta(fw_app.count, fw_app.step_count);
+        faults = fw_ctl_step(counts, closed, fw_app.battery_mv, &duty);
+        /* the duty of the previous step produced these counts: compare with the last one
+         * applied, which is what this period's motion answers */
+        if (closed && fw_encoder_implausible(counts, fw_app.last_duty)) {
+            fw_app.implausible_ms += FW_STEP_MS;
+            if (fw_app.implausible_ms >= FW_PLAUSIBLE_MS) {
+                faults |= FW_CTL_ENCODER_FAULT;
+            }
+        } else {
+            fw_app.implausible_ms = 0;
+        }
     }
     /* else no measurement over this period: a failed read latched its fault already, and
      * the first period after init has no baseline; the estimate just waits */
@@ -259,6 +295,8 @@ static void fw_control_step(void) {
     if (fw_app.state == FW_STATE_ENABLED) {
         if (hal_motor_set_duty(duty) != HAL_OK) {
             fw_output_off();
+        } else {
+            fw_app.last_duty = duty;
         }
     } else {
         fw_output_off();

@@ -48,7 +48,8 @@ void fw_ctl_reset_to_estimate(void);
 
 /* One control step on `counts` encoder counts over the last control period.
  * closed_loop: full loop step, *duty_q15 = compensated output.
- * otherwise: estimator only (correct, then predict with u = 0), *duty_q15 = 0.
+ * otherwise: estimator only (correct, then predict with zero current), *duty_q15 = 0.
+ * The first measurement after fw_ctl_init() seeds the estimate (reset(y)).
  * Returns FW_CTL_* fault bits (0 when fine); on any fault *duty_q15 = 0. */
 unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int32_t *duty_q15);
 

@@ -14,9 +14,10 @@ static const fw_gains_f32 fw_ctl_gains = FW_GAINS_F32_INIT;
 
 static struct {
     fw_loop_f32 loop;
-    float r; /* reference in use, rad/s */
-    float y; /* last measured velocity, rad/s */
-    float u; /* applied voltage, V (0 when not driving) */
+    float r;     /* reference in use, rad/s */
+    float y;     /* last measured velocity, rad/s */
+    float u;     /* applied voltage, V (0 when not driving) */
+    bool primed; /* the estimate has seen a measurement since init */
 } fw_ctl;
 
 void fw_ctl_init(void) {
@@ -52,6 +53,11 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
     if (y > 2.0f * g->r_max || y < -2.0f * g->r_max) {
         return FW_CTL_ENCODER_FAULT; /* a glitch must not pollute the estimate */
     }
+    if (!fw_ctl.primed) {
+        /* after a reset with the wheel still spinning, start from what it does, not 0 */
+        fw_loop_f32_reset(&fw_ctl.loop, y);
+        fw_ctl.primed = true;
+    }
     if (closed_loop) {
         const float u = fw_loop_f32_step(&fw_ctl.loop, g, fw_ctl.r, y);
         if (fw_duty_f32(u, battery_mv, duty_q15) != FW_DUTY_OK) {
@@ -61,7 +67,7 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
         fw_ctl.u = u;
         return 0u;
     }
-    /* estimator only: the motor is not driven, so predict with u = 0 */
+    /* estimator only: the bridge is open, so predict with zero motor current */
     fw_loop_f32_observe(&fw_ctl.loop, g, y);
     return 0u;
 }

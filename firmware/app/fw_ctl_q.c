@@ -18,9 +18,10 @@ static const fw_gains_q fw_ctl_gains = FW_GAINS_Q_INIT;
 
 static struct {
     fw_loop_q loop;
-    int32_t r; /* reference in use, velocity format */
-    int32_t y; /* last measured velocity, velocity format */
-    int32_t u; /* applied voltage, voltage format (0 when not driving) */
+    int32_t r;   /* reference in use, velocity format */
+    int32_t y;   /* last measured velocity, velocity format */
+    int32_t u;   /* applied voltage, voltage format (0 when not driving) */
+    bool primed; /* the estimate has seen a measurement since init */
 } fw_ctl;
 
 /* out = round_half_away(c.mul * x / 2^c.shift), saturated to int32 (fw_gains.h). */
@@ -68,6 +69,11 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
     if ((int64_t)y > limit || (int64_t)y < -limit) {
         return FW_CTL_ENCODER_FAULT; /* a glitch must not pollute the estimate */
     }
+    if (!fw_ctl.primed) {
+        /* after a reset with the wheel still spinning, start from what it does, not 0 */
+        fw_loop_q_reset(&fw_ctl.loop, y);
+        fw_ctl.primed = true;
+    }
     if (closed_loop) {
         const int32_t u = fw_loop_q_step(&fw_ctl.loop, g, fw_ctl.r, y);
         if (fw_duty_q(u, g->volt_frac, battery_mv, duty_q15) != FW_DUTY_OK) {
@@ -77,7 +83,7 @@ unsigned fw_ctl_step(int32_t counts, bool closed_loop, uint32_t battery_mv, int3
         fw_ctl.u = u;
         return 0u;
     }
-    /* estimator only: the motor is not driven, so predict with u = 0 */
+    /* estimator only: the bridge is open, so predict with zero motor current */
     fw_loop_q_observe(&fw_ctl.loop, g, y);
     return 0u;
 }

@@ -424,6 +424,7 @@ static void test_heartbeat_disabled_flag_disables_next_tick(void **state) {
 }
 
 static void setpoint_timeout_case(uint16_t cfg_ms, unsigned expect_ms) {
+    plant p = {0}; /* a wheel that turns, or the encoder plausibility check would trip */
     app_start(0, cfg_ms, 0, 0);
     rx_heartbeat(HB_GO);
     rx_setpoint(150.0f);
@@ -433,6 +434,7 @@ static void setpoint_timeout_case(uint16_t cfg_ms, unsigned expect_ms) {
         if (i % 20u == 0u) {
             rx_heartbeat(HB_GO);
         }
+        plant_tick(&p);
         tick(1);
         assert_int_equal(tel().state, ST_ENABLED);
     }
@@ -705,6 +707,103 @@ static double first_u_after_reset(double x0, double r, double y) {
     const double xc = x0 + (double)G.kalman_k * (y - x0);
     const double u = (double)G.lqr_k * (r - xc) + (double)G.ff_r * r - (double)G.ff_rprev * x0;
     return u > (double)G.u_max ? (double)G.u_max : u < -(double)G.u_max ? -(double)G.u_max : u;
+}
+
+/* ---- encoder plausibility and boot ---- */
+
+typedef enum { ENC_OK, ENC_REVERSED, ENC_DEAD } enc_mode;
+
+/* plant_tick with a faulty encoder: counts negated, or none at all */
+static void plant_tick_enc(plant *p, enc_mode m) {
+    const int32_t before = hal_mock.encoder_count;
+    plant_tick(p);
+    const int32_t moved = (int32_t)((uint32_t)hal_mock.encoder_count - (uint32_t)before);
+    if (m == ENC_REVERSED) {
+        hal_mock.encoder_count = (int32_t)((uint32_t)before - (uint32_t)moved);
+    } else if (m == ENC_DEAD) {
+        hal_mock.encoder_count = before;
+    }
+}
+
+/* Heartbeat and setpoint every 20 ms; returns the tick (ms after enabling) of the first
+ * FAULT, or n when none. */
+static unsigned run_enc(plant *p, enc_mode m, float r, unsigned n) {
+    for (unsigned i = 0; i < n; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+            rx_setpoint(r);
+        }
+        plant_tick_enc(p, m);
+        tick(1);
+        if (tel().state == ST_FAULT) {
+            return i;
+        }
+    }
+    return n;
+}
+
+static void test_encoder_reversed_or_dead_faults(void **state) {
+    (void)state;
+    /* the limit the firmware documents: twice the plant's time constant plus 100 ms */
+    const unsigned limit_ms = 2u * FW_GAINS_PLANT_TAU_MS + 100u;
+    const enc_mode modes[] = {ENC_REVERSED, ENC_DEAD};
+    const float refs[] = {200.0f, -200.0f, 60.0f};
+    for (unsigned m = 0; m < 2; m++) {
+        for (unsigned k = 0; k < 3; k++) {
+            app_start(0, 0, 0, 0);
+            plant p = {0};
+            const unsigned at = run_enc(&p, modes[m], refs[k], 4000);
+            assert_true(at < limit_ms + 2u * STEP + 2u);
+            assert_int_equal(tel().state, ST_FAULT);
+            assert_true((tel().faults & F_ENCODER) != 0u);
+            assert_false(hal_mock.motor_enabled);
+            run_enc(&p, modes[m], refs[k], 200); /* stays off: latched */
+            assert_int_equal(tel().state, ST_FAULT);
+            assert_false(hal_mock.motor_enabled);
+        }
+    }
+}
+
+/* A healthy encoder never trips it: spin-up, full reversal, spin-down, small setpoints. */
+static void test_encoder_plausible_no_false_fault(void **state) {
+    (void)state;
+    plant p = {0};
+    const float refs[] = {400.0f, -400.0f, 0.0f, 30.0f, -500.0f, 500.0f, 0.0f};
+    for (unsigned k = 0; k < sizeof refs / sizeof refs[0]; k++) {
+        assert_int_equal(run_enc(&p, ENC_OK, refs[k], 1500), 1500);
+        assert_near(p.v, refs[k], 0.02 * fabs((double)refs[k]) + 3.0);
+    }
+}
+
+/* After a reset (watchdog, brownout) with the wheel still spinning and the robot already
+ * enabled, the first closed-loop step starts from the measured speed, not from 0. */
+static void test_enable_right_after_boot_with_spinning_wheel(void **state) {
+    (void)state;
+    plant p = {.v = 300.0};
+    for (unsigned i = 0; i < 3u * STEP; i++) { /* the firmware boots while it coasts */
+        plant_tick(&p);
+    }
+    app_start(0, 0, 0, 0);
+    const double hold = (1.0 - (double)G.ad) / (double)G.bd * 300.0;
+    double worst = 0.0;
+    unsigned driven = 0;
+    for (unsigned i = 0; i < 5u * STEP; i++) {
+        if (i % 20u == 0u) {
+            rx_heartbeat(HB_GO);
+            rx_setpoint(300.0f);
+        }
+        plant_tick(&p);
+        tick(1);
+        const double u = (double)tel().u;
+        if (u != 0.0) { /* from the first closed-loop step on */
+            driven++;
+            worst = fabs(u - hold) > worst ? fabs(u - hold) : worst;
+        }
+    }
+    assert_true(driven > 0);
+    assert_int_equal(tel().state, ST_ENABLED);
+    /* measured 0.006 V (50 Hz) and 0.88 V (1 kHz: one encoder count is 3 rad/s there) */
+    assert_true(worst < 1.5); /* was a 6 V jump to 12 V from an estimate of 0 */
 }
 
 static void test_reenable_within_one_control_period(void **state) {
@@ -1142,6 +1241,9 @@ int main(void) {
         cmocka_unit_test_setup(test_overrun_reentry, setup),
         cmocka_unit_test_setup(test_reenable_from_estimate, setup),
         cmocka_unit_test_setup(test_reenable_within_one_control_period, setup),
+        cmocka_unit_test_setup(test_encoder_reversed_or_dead_faults, setup),
+        cmocka_unit_test_setup(test_encoder_plausible_no_false_fault, setup),
+        cmocka_unit_test_setup(test_enable_right_after_boot_with_spinning_wheel, setup),
         cmocka_unit_test_setup(test_bad_frames_rejected, setup),
         cmocka_unit_test_setup(test_setpoint_range_edges, setup),
         cmocka_unit_test_setup(test_bad_heartbeat_does_not_refresh, setup),
