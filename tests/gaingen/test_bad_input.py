@@ -54,7 +54,8 @@ CASES = [
     ("dt-second-bad", replace(PHYS + REST, "--dt", "0.02,-0.001"), ["--dt", "-0.001", "0 < x <= 1"]),
     ("dt-empty-item", replace(PHYS + REST, "--dt", "0.02,,0.001"), ["--dt", "empty"]),
     ("dt-trailing-comma", replace(PHYS + REST, "--dt", "0.02,"), ["--dt", "0.02,"]),
-    ("dt-duplicate-rate", replace(PHYS + REST, "--dt", "0.02,0.0201"), ["--dt", "50 Hz twice"]),
+    ("dt-duplicate-rate", replace(PHYS + REST, "--dt", "0.02,0.020"), ["--dt", "50 Hz twice"]),
+    ("dt-not-whole-hz", replace(PHYS + REST, "--dt", "0.0199"), ["--dt", "0.0199", "1/HZ", "--header"]),
     ("dt-missing", replace(PHYS + REST, "--dt", None), ["--dt", "missing"]),
     ("qelms-zero", replace(PHYS + REST, "--qelms", "0"), ["--qelms", "0", "> 0"]),
     ("qelms-missing", replace(PHYS + REST, "--qelms", None), ["--qelms", "missing"]),
@@ -83,6 +84,14 @@ CASES = [
      ["--dt 0.001", "fixed-point kalman_k", "cannot be represented"]),
     ("ff-beyond-fixed", ["--kv", "0.01", "--ka", "1e6"] + REST, ["--dt 0.02", "fixed-point ff_r", "too large"]),
 ]
+
+
+def test_json_keeps_any_period():
+    """Only the header needs 1/HZ periods; JSON serves SysId replays of logs at any period."""
+    import json
+    p = run_gaingen(replace(PHYS + REST, "--dt", "0.0199") + ["--json"])
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["dt"] == 0.0199
 
 
 @pytest.mark.parametrize("argv,needles", [(a, n) for _, a, n in CASES], ids=[c[0] for c in CASES])
