@@ -30,6 +30,9 @@ typedef struct hal_can_counters {
     uint32_t rx_error;   /* receive error counter (REC) */
     uint32_t bus_off;    /* times the controller went bus-off since start */
     uint32_t tx_dropped; /* frames refused because the TX queue was full */
+    /* frames lost before fw_isr_can_rx() saw them: the controller's receive FIFO overran
+     * (bxCAN FOVR) or, on the host, the kernel dropped them on the socket (SO_RXQ_OVFL) */
+    uint32_t rx_overruns;
 } hal_can_counters;
 
 /* Open the bus with these acceptance filters (1..8 of them).

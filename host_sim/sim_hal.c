@@ -220,4 +220,5 @@ void hal_can_get_counters(hal_can_counters *out) {
     sim_os_can_get_stats(sim_hal_state.can_h, &st);
     *out = sim_hal_state.counters;
     out->bus_off = (uint32_t)st.bus_off;
+    out->rx_overruns = (uint32_t)st.kernel_drops;
 }

@@ -327,14 +327,15 @@ static void fw_send_status0(const fw_ctl_status *cs) {
     fw_send(&f);
 }
 
-static void fw_send_status1(const fw_ctl_status *cs) {
+static void fw_send_status1(const fw_ctl_status *cs, const hal_can_counters *c) {
     fw_status1 s;
     hal_can_frame f;
     s.y_dradps = cs->y_dradps;
     s.r_dradps = cs->r_dradps;
     s.battery_dv = fw_battery_dv(fw_app.battery_mv);
     s.rejected_frames = fw_counter_u8(fw_app.rejected);
-    s.rx_overflows = fw_counter_u8(fw_rx_ring_overflows(&fw_app_ring));
+    /* every frame lost on the way in: the ring, and the controller's FIFO before it */
+    s.rx_overflows = fw_counter_u8(fw_rx_ring_overflows(&fw_app_ring) + c->rx_overruns);
     s.overruns = fw_counter_u8(fw_app.overruns);
     fw_encode_status1(&s, fw_app.device, &f);
     fw_send(&f);
@@ -352,15 +353,13 @@ static void fw_send_identity(void) {
     fw_send(&f);
 }
 
-static void fw_send_status2(void) {
-    hal_can_counters c;
+static void fw_send_status2(const hal_can_counters *c) {
     fw_status2 s;
     hal_can_frame f;
-    hal_can_get_counters(&c);
-    s.tx_error = fw_sat_u8(c.tx_error);
-    s.rx_error = fw_sat_u8(c.rx_error);
-    s.bus_off = (uint16_t)(c.bus_off & 0xFFFFu);
-    s.tx_dropped = (uint16_t)(c.tx_dropped & 0xFFFFu);
+    s.tx_error = fw_sat_u8(c->tx_error);
+    s.rx_error = fw_sat_u8(c->rx_error);
+    s.bus_off = (uint16_t)(c->bus_off & 0xFFFFu);
+    s.tx_dropped = (uint16_t)(c->tx_dropped & 0xFFFFu);
     s.tx_failures = (uint16_t)(fw_app.tx_failures & 0xFFFFu);
     fw_encode_status2(&s, fw_app.device, &f);
     fw_send(&f);
@@ -382,8 +381,10 @@ static void fw_status_frames(void) {
         if (!have_cs) {
             fw_ctl_get_status(&cs);
         }
-        fw_send_status1(&cs);
-        fw_send_status2(); /* same period as status 1 */
+        hal_can_counters c;
+        hal_can_get_counters(&c);
+        fw_send_status1(&cs, &c);
+        fw_send_status2(&c); /* same period as status 1 */
     }
     if (fw_app.identity_requested) {
         fw_app.identity_requested = false;

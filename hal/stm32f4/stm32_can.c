@@ -201,6 +201,7 @@ void hal_can_get_counters(hal_can_counters *out) {
     out->rx_error = (esr >> CAN_ESR_REC_SHIFT) & 0xFFu;
     out->bus_off = bus_off_count;
     out->tx_dropped = tx_dropped;
+    out->rx_overruns = stats.rx_hw_overruns;
     hal_critical_exit(s);
 }
 

@@ -1177,6 +1177,13 @@ static void test_status2_can_counters(void **state) {
     f = last_tx(ID_STATUS2);
     assert_int_equal(f->data[6] | f->data[7] << 8, 5);
     assert_int_equal(count_tx(ID_STATUS2), 2);
+    /* frames the controller's FIFO lost before the RX ISR are RX overflows in status 1 too */
+    hal_mock.can_counters.rx_overruns = 3;
+    tick(100);
+    const hal_can_frame *s1 = last_tx(ID_STATUS1);
+    assert_non_null(s1);
+    assert_int_equal(s1->data[6], 3);
+    assert_int_equal(tel().rx_overflows, 0); /* the ring itself lost nothing */
 }
 
 static void test_identity_on_request(void **state) {

@@ -227,6 +227,9 @@ static void test_can_rx_into_ring(void **state) {
     stm32_can_get_stats(&st2);
     assert_int_equal(st2.rx_hw_overruns, 1);
     assert_int_equal(st2.rx_frames - st.rx_frames, 3);
+    hal_can_counters c; /* and the application hears of it */
+    hal_can_get_counters(&c);
+    assert_int_equal(c.rx_overruns, 1);
 }
 
 static hal_can_frame frame_n(uint8_t n) {
