@@ -118,7 +118,8 @@ static void fw_reject(void) {
     fw_app.rejected++;
 }
 
-/* Disabled until a setpoint arrives after it (fw_inhibits). */
+/* Latched like an e-stop (fw_inhibits) until the robot is seen disabled (a heartbeat with
+ * enabled = 0) or a clear command: a new setpoint alone does not undo it. */
 static void fw_broadcast_disable(void) {
     fw_app.broadcast_disabled = true;
 }
@@ -139,7 +140,6 @@ static void fw_handle_own(const hal_can_frame *f) {
         }
         fw_app.have_setpoint = true;
         fw_app.setpoint_age = 0;
-        fw_app.broadcast_disabled = false;
         return;
     case FW_API_COMMAND:
         if (f->dlc != FW_COMMAND_DLC || f->data[0] > FW_CMD_CLEAR) {
@@ -150,6 +150,7 @@ static void fw_handle_own(const hal_can_frame *f) {
             fw_app.command_disabled = true;
         } else {
             fw_app.command_disabled = false;
+            fw_app.broadcast_disabled = false;
             fw_app.latched = 0;
         }
         return;
@@ -183,6 +184,9 @@ static void fw_handle_frame(const hal_can_frame *f) {
         fw_app.heartbeat_flags = f->data[FW_HEARTBEAT_FLAGS_BYTE];
         fw_app.have_heartbeat = true;
         fw_app.heartbeat_age = 0;
+        if ((fw_app.heartbeat_flags & FW_HEARTBEAT_ENABLED) == 0u) {
+            fw_app.broadcast_disabled = false; /* the robot is disabled now: re-armed */
+        }
         return;
     }
     fw_handle_own(f);
@@ -418,6 +422,7 @@ static void fw_tick_body(void) {
     }
     if ((lost & FW_LOST_ROBOT) != 0u) {
         fw_app.heartbeat_flags = 0; /* robot disabled; the age is not refreshed */
+        fw_app.broadcast_disabled = false;
     }
 
     /* after the frames, so a clear-faults command cannot clear a fault present now */

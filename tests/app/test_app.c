@@ -469,24 +469,28 @@ static void test_broadcast_disable_next_tick(void **state) {
     assert_int_equal(tel().state, ST_DISABLED);
     assert_false(hal_mock.motor_enabled);
     assert_int_equal(tel().faults & I_COMMAND, I_COMMAND);
-    /* heartbeat alone does not re-enable; a new setpoint does */
-    rx_heartbeat(HB_GO);
+    /* latched like an e-stop: enabled heartbeats and new setpoints do not undo it */
+    alive(200.0f, 300);
+    assert_int_equal(tel().state, ST_DISABLED);
+    assert_false(hal_mock.motor_enabled);
+    /* the robot disabled, then enabled again, re-arms it */
+    rx_heartbeat(HB_SYSWD);
     tick(1);
     assert_int_equal(tel().state, ST_DISABLED);
-    rx_setpoint(200.0f);
-    tick(1);
-    assert_int_equal(tel().state, ST_ENABLED);
+    enable(200.0f);
     /* any DLC counts as a broadcast disable */
     const uint8_t d[8] = {1, 2, 3, 4, 5, 6, 7, 8};
     rx(0u, 8, d);
     tick(1);
     assert_int_equal(tel().state, ST_DISABLED);
+    /* a clear command re-arms it too */
+    rx_command(1);
+    enable(200.0f);
     /* DLC codes 9..15 are legal on the wire (8 bytes): still a disable */
-    rx_setpoint(200.0f);
-    tick(1);
-    assert_int_equal(tel().state, ST_ENABLED);
     rx(0u, 15, d);
     tick(1);
+    assert_int_equal(tel().state, ST_DISABLED);
+    alive(200.0f, 50);
     assert_int_equal(tel().state, ST_DISABLED);
     assert_int_equal(tel().rejected_frames, 0);
 }
@@ -819,6 +823,7 @@ static void test_reenable_within_one_control_period(void **state) {
     rx(0u, 0, NULL);
     tick(1);
     assert_int_equal(tel().state, ST_DISABLED);
+    rx_command(1); /* re-arm after the broadcast disable */
     rx_heartbeat(HB_GO);
     rx_setpoint(400.0f);
     tick(1);

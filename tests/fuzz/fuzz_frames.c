@@ -49,7 +49,7 @@ static uint32_t ticks_done;
 static uint32_t last_hb_tick; /* tick at which the newest good heartbeat is handled */
 static int have_hb;
 static int bc_pending; /* broadcast disable sent, not yet handled by a tick */
-static int bc_since;   /* broadcast disable handled, no setpoint sent since */
+static int bc_since;   /* broadcast disable handled, robot not seen disabled nor cleared since */
 static unsigned reenter;
 
 static void violation(const char *what) {
@@ -80,7 +80,7 @@ static void check(void) {
         violation("enabled with a stale heartbeat");
     }
     if (t.state == FW_STATE_ENABLED && bc_since) {
-        violation("enabled after broadcast disable without a new setpoint");
+        violation("enabled after broadcast disable without the robot disabled or a clear");
     }
     for (unsigned i = 0; i < hal_mock.n_tx; i++) {
         const hal_can_frame *f = &hal_mock.tx[i].frame;
@@ -113,9 +113,10 @@ static void send(uint32_t id, uint8_t dlc, const uint8_t *data) {
     if (id == 0u) {
         bc_pending = 1;
     }
-    if (id == ID_OWN(1, 0) && dlc == 4u) {
+    if ((id == ID_HEARTBEAT && dlc == 8u && (data[4] & 0x02u) == 0u) ||
+        (id == ID_OWN(1, 1) && dlc == 1u && data[0] == 1u)) {
         bc_pending = 0;
-        bc_since = 0; /* may re-enable (if the firmware accepts it) */
+        bc_since = 0; /* robot disabled, or cleared: may re-enable (if the firmware agrees) */
     }
     fw_isr_can_rx(&f);
 }

@@ -35,8 +35,8 @@ def test_broadcast_disable_cuts_output_at_next_tick(variant):
     rows, _ = run_sim("bcast-" + variant, variant, s, 0.8)
     assert_enabled_driving(rows, 0.5, 0.6)
     # The frame goes on the bus at tick 600 and is handled in that tick: output 0 from the
-    # next tick on, until the next setpoint (620 ms) re-arms the loop.
-    off = rows_between(rows, 0.601, 0.620)
+    # next tick on; it stays latched (the robot is never seen disabled in this script).
+    off = rows_between(rows, 0.601, 0.8)
     assert off and all(r["duty"] == 0.0 and r["state"] != STATE_ENABLED for r in off)
 
 
