@@ -37,6 +37,7 @@
 #define FW_LOST_BROADCAST 1u
 #define FW_LOST_COMMAND   2u
 #define FW_LOST_ROBOT     4u /* a heartbeat saying "not enabled" (the normal FRC disable) */
+#define FW_LOST_REARM     8u /* ... with enabled = 0: the robot is disabled (re-arms broadcast) */
 
 #define FW_AGE_MAX 0xFFFFFFFFu
 
@@ -203,7 +204,8 @@ void fw_isr_can_rx(const hal_can_frame *frame) {
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_BROADCAST);
     } else if (frame->id == FW_CAN_HEARTBEAT_ID && frame->dlc == FW_HEARTBEAT_DLC &&
                (frame->data[FW_HEARTBEAT_FLAGS_BYTE] & need) != need) {
-        atomic_fetch_or(&fw_app_lost_disables, FW_LOST_ROBOT);
+        const bool disabled = (frame->data[FW_HEARTBEAT_FLAGS_BYTE] & FW_HEARTBEAT_ENABLED) == 0u;
+        atomic_fetch_or(&fw_app_lost_disables, FW_LOST_ROBOT | (disabled ? FW_LOST_REARM : 0u));
     } else if (frame->id == disable_cmd && frame->dlc == FW_COMMAND_DLC &&
                frame->data[0] == FW_CMD_DISABLE) {
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_COMMAND);
@@ -414,15 +416,19 @@ static void fw_tick_body(void) {
         fw_handle_frame(&f);
     }
     const unsigned lost = atomic_exchange(&fw_app_lost_disables, 0u);
+    /* Their order among themselves is lost: the robot-disabled heartbeat (which re-arms a
+     * broadcast disable) goes first, so a dropped broadcast disable always stays latched. */
+    if ((lost & FW_LOST_ROBOT) != 0u) {
+        fw_app.heartbeat_flags = 0; /* robot disabled; the age is not refreshed */
+    }
+    if ((lost & FW_LOST_REARM) != 0u) {
+        fw_app.broadcast_disabled = false; /* as a handled heartbeat with enabled = 0 */
+    }
     if ((lost & FW_LOST_BROADCAST) != 0u) {
         fw_broadcast_disable();
     }
     if ((lost & FW_LOST_COMMAND) != 0u) {
         fw_app.command_disabled = true;
-    }
-    if ((lost & FW_LOST_ROBOT) != 0u) {
-        fw_app.heartbeat_flags = 0; /* robot disabled; the age is not refreshed */
-        fw_app.broadcast_disabled = false;
     }
 
     /* after the frames, so a clear-faults command cannot clear a fault present now */
