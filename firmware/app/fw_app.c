@@ -107,6 +107,12 @@ static int32_t fw_count_delta(int32_t a, int32_t b) {
     return -(int32_t)(~d) - 1;
 }
 
+/* The robot lets motors run: heartbeat says enabled and its system watchdog is alive. */
+static bool fw_heartbeat_enables(uint8_t flags) {
+    const uint8_t need = FW_HEARTBEAT_ENABLED | FW_HEARTBEAT_SYSWATCHDOG;
+    return (flags & need) == need;
+}
+
 static void fw_output_off(void) {
     hal_motor_disable();
     fw_app.last_duty = 0;
@@ -199,11 +205,10 @@ void fw_isr_can_rx(const hal_can_frame *frame) {
     }
     /* Ring full (counted by the ring). A dropped disable must still take effect. */
     const uint32_t disable_cmd = FW_CAN_OWN_ID(FW_API_CLASS_CONTROL, FW_API_COMMAND, fw_app.device);
-    const uint8_t need = FW_HEARTBEAT_ENABLED | FW_HEARTBEAT_SYSWATCHDOG;
     if (frame->id == FW_CAN_BROADCAST_DISABLE_ID) {
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_BROADCAST);
     } else if (frame->id == FW_CAN_HEARTBEAT_ID && frame->dlc == FW_HEARTBEAT_DLC &&
-               (frame->data[FW_HEARTBEAT_FLAGS_BYTE] & need) != need) {
+               !fw_heartbeat_enables(frame->data[FW_HEARTBEAT_FLAGS_BYTE])) {
         const bool disabled = (frame->data[FW_HEARTBEAT_FLAGS_BYTE] & FW_HEARTBEAT_ENABLED) == 0u;
         atomic_fetch_or(&fw_app_lost_disables, FW_LOST_ROBOT | (disabled ? FW_LOST_REARM : 0u));
     } else if (frame->id == disable_cmd && frame->dlc == FW_COMMAND_DLC &&
@@ -218,11 +223,8 @@ static uint8_t fw_inhibits(void) {
     uint8_t bits = 0;
     if (!fw_app.have_heartbeat || fw_app.heartbeat_age >= FW_HEARTBEAT_TIMEOUT_MS) {
         bits |= FW_INHIBIT_HEARTBEAT;
-    } else {
-        const uint8_t need = FW_HEARTBEAT_ENABLED | FW_HEARTBEAT_SYSWATCHDOG;
-        if ((fw_app.heartbeat_flags & need) != need) {
-            bits |= FW_INHIBIT_ROBOT;
-        }
+    } else if (!fw_heartbeat_enables(fw_app.heartbeat_flags)) {
+        bits |= FW_INHIBIT_ROBOT;
     }
     if (!fw_app.have_setpoint || fw_app.setpoint_age >= fw_app.setpoint_timeout) {
         bits |= FW_INHIBIT_SETPOINT;

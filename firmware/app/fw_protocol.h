@@ -66,9 +66,8 @@ typedef enum fw_command {
 
 /* Status 0 byte 7 ("faults"): bits 0..2 are latched faults (state FAULT until a
  * FW_CMD_CLEAR), bits 4..7 say why the controller is not enabled (not latched). */
-#define FW_FAULT_BATTERY (1u << 0) /* battery reading outside [4.5 V, 30 V] */
-#define FW_FAULT_ENCODER                                                                           \
-    (1u << 1) /* encoder read error, velocity beyond 2x free speed, or implausible motion */
+#define FW_FAULT_BATTERY      (1u << 0) /* battery reading outside [4.5 V, 30 V] */
+#define FW_FAULT_ENCODER      (1u << 1) /* read error, |v| > 2x free speed, implausible motion */
 #define FW_FAULT_OVERRUN      (1u << 2) /* a tick overran its period or re-entered */
 #define FW_FAULT_LATCHED_MASK 0x07u
 #define FW_INHIBIT_HEARTBEAT  (1u << 4) /* no valid heartbeat within the last 100 ms */
